@@ -1,0 +1,74 @@
+"""Task registry: the six tasks of the paper behind one goal-env contract (see ``goal_env``).
+
+``make(task)`` builds the raw env (no gymnasium wrappers on the hot path);
+the same tasks are registered with gymnasium under ``a2/...`` ids for users.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """One task: its short name (used on the command line), gymnasium id and entry point."""
+
+    name: str
+    gym_id: str
+    entry_point: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    solver: str = ""
+    """``module:Class`` of the scripted solver (see ``a2.envs.rollout.Policy``)."""
+
+
+TASKS: dict[str, TaskSpec] = {
+    spec.name: spec
+    for spec in [
+        TaskSpec("griddoorkey15", "a2/GridDoorKey-15x15-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
+                 {"size": 15}, "a2.envs.griddoorkey:GridDoorKeySolver"),
+        TaskSpec("griddoorkey25", "a2/GridDoorKey-25x25-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
+                 {"size": 25}, "a2.envs.griddoorkey:GridDoorKeySolver"),
+        TaskSpec("griddoorkey35", "a2/GridDoorKey-35x35-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
+                 {"size": 35}, "a2.envs.griddoorkey:GridDoorKeySolver"),
+        TaskSpec("chestpush", "a2/ChestPush-v0", "a2.envs.robot.chest_push:ChestPushEnv",
+                 {}, "a2.envs.robot.chest_push:ChestPushSolver"),
+        TaskSpec("chestpickandplace", "a2/ChestPickAndPlace-v0",
+                 "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceEnv",
+                 {}, "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceSolver"),
+        TaskSpec("blockstack", "a2/BlockStack-v0", "a2.envs.robot.block_stack:BlockStackEnv",
+                 {}, "a2.envs.robot.block_stack:BlockStackSolver"),
+    ]
+}
+
+
+def _load(path: str) -> Any:
+    module, _, name = path.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def task_spec(task: str) -> TaskSpec:
+    """Look a task up by short name, with an error that lists the valid names."""
+    try:
+        return TASKS[task]
+    except KeyError:
+        raise ValueError(f"unknown task {task!r}; choose one of: {', '.join(TASKS)}") from None
+
+
+def make(task: str, **kwargs: Any) -> gym.Env:
+    """Build the raw goal env of ``task`` (short name, see ``TASKS``)."""
+    spec = task_spec(task)
+    return _load(spec.entry_point)(**{**spec.kwargs, **kwargs})
+
+
+def make_solver(task: str, env: gym.Env) -> Any:
+    """The scripted solver of ``task`` bound to ``env``."""
+    return _load(task_spec(task).solver)(env)
+
+
+for _spec in TASKS.values():
+    if _spec.gym_id not in gym.registry:
+        gym.register(id=_spec.gym_id, entry_point=_spec.entry_point, kwargs=dict(_spec.kwargs))

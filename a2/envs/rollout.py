@@ -1,0 +1,75 @@
+"""Policy-agnostic rollouts over the goal-env contract: success shares of solvers and random play.
+
+A ``Policy`` is any object with ``reset()`` and ``act(obs) -> action``; the scripted
+solvers of every task follow it, and so does ``RandomPolicy``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+
+class Policy(Protocol):
+    def reset(self) -> None: ...
+    def act(self, obs: dict[str, np.ndarray]) -> Any: ...
+
+
+class RandomPolicy:
+    """Uniform random actions from the env's action space, seeded."""
+
+    def __init__(self, env: gym.Env, seed: int = 0) -> None:
+        self.space = env.action_space
+        self.space.seed(seed)
+
+    def reset(self) -> None:
+        pass
+
+    def act(self, obs: dict[str, np.ndarray]) -> Any:
+        return self.space.sample()
+
+
+@dataclass
+class Episode:
+    success: bool
+    steps: int
+    subgoals_reached: list[int]
+    """Step at which each subgoal was first achieved (-1: never), final goal included."""
+
+
+def run_episode(env: gym.Env, policy: Policy, seed: int, follow_subgoals: bool = False) -> Episode:
+    """One episode from ``reset(seed)`` until the env ends it; success = final goal at the last step.
+
+    With ``follow_subgoals`` the desired goal walks through the subgoals in order (as an
+    abstract demonstration does). ``subgoals_reached`` records when each was first reached.
+    To lift the time limit, build the env with ``max_episode_steps=<large>``.
+    """
+    u = env.unwrapped
+    n = u.n_subgoals
+    obs, info = env.reset(seed=seed, options={"goal_index": 0 if follow_subgoals else n - 1})
+    policy.reset()
+    reached = [-1] * n
+    steps = 0
+    achieved = False
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+        steps += 1
+        hits = u.goal_achieved(obs["achieved_goal"], info["subgoal_goals"])
+        for i in np.flatnonzero(hits):
+            if reached[i] < 0:
+                reached[i] = steps
+        achieved = bool(hits[n - 1])
+        if follow_subgoals and u.goal_index < n - 1 and reward == 0:
+            obs = u.set_goal_index(u.goal_index + 1)
+        if terminated or truncated:
+            break
+    return Episode(success=achieved, steps=steps, subgoals_reached=reached)
+
+
+def success_share(env: gym.Env, policy: Policy, episodes: int, seed: int = 0, **kw: Any) -> float:
+    """Share of ``episodes`` seeded episodes (seeds seed, seed+1, ...) that succeed."""
+    wins = sum(run_episode(env, policy, seed + e, **kw).success for e in range(episodes))
+    return wins / episodes
