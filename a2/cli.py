@@ -1,5 +1,8 @@
 """The ``a2`` command. Each subcommand lives in its own module, which provides
-``add_arguments(parser)`` and ``run(args) -> int``; this file only wires them up."""
+``add_arguments(parser)`` and ``run(args) -> int``; this file only wires them up.
+
+Only the chosen subcommand's module is imported, so ``a2 render`` never pays for
+torch and a broken optional module cannot take the other commands down."""
 
 from __future__ import annotations
 
@@ -14,18 +17,22 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="a2", description=__doc__.splitlines()[0])
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``command`` given, only that subcommand gets its full arguments."""
+    parser = argparse.ArgumentParser(prog="a2", description="Reproduce A2: train agents, render tasks, measure solver ceilings.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         p.set_defaults(_module=module)
-        importlib.import_module(module).add_arguments(p)
+        if name == command:
+            importlib.import_module(module).add_arguments(p)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    args = build_parser(command if command in SUBCOMMANDS else None).parse_args(argv)
     return int(importlib.import_module(args._module).run(args) or 0)
 
 

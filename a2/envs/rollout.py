@@ -6,8 +6,9 @@ solvers of every task follow it, and so does ``RandomPolicy``.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Callable, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -19,10 +20,14 @@ class Policy(Protocol):
 
 
 class RandomPolicy:
-    """Uniform random actions from the env's action space, seeded."""
+    """Uniform random actions from the env's action space, seeded.
+
+    It samples from its own copy of the space, so seeding it leaves the env's
+    ``action_space`` (and whoever else samples from it) untouched.
+    """
 
     def __init__(self, env: gym.Env, seed: int = 0) -> None:
-        self.space = env.action_space
+        self.space = copy.deepcopy(env.action_space)
         self.space.seed(seed)
 
     def reset(self) -> None:
@@ -40,17 +45,31 @@ class Episode:
     """Step at which each subgoal was first achieved (-1: never), final goal included."""
 
 
-def run_episode(env: gym.Env, policy: Policy, seed: int, follow_subgoals: bool = False) -> Episode:
+StepHook = Callable[[int, dict[str, np.ndarray], dict[str, Any]], None]
+"""``hook(step, obs, info)``: called after reset (step 0) and after every step."""
+
+
+def run_episode(
+    env: gym.Env,
+    policy: Policy,
+    seed: int,
+    follow_subgoals: bool = False,
+    on_step: StepHook | None = None,
+) -> Episode:
     """One episode from ``reset(seed)`` until the env ends it; success = final goal at the last step.
 
     With ``follow_subgoals`` the desired goal walks through the subgoals in order (as an
     abstract demonstration does). ``subgoals_reached`` records when each was first reached.
     To lift the time limit, build the env with ``max_episode_steps=<large>``.
+    ``on_step`` sees each step's observation (after any goal switch) and info, e.g. to
+    render frames.
     """
     u = env.unwrapped
     n = u.n_subgoals
     obs, info = env.reset(seed=seed, options={"goal_index": 0 if follow_subgoals else n - 1})
     policy.reset()
+    if on_step is not None:
+        on_step(0, obs, info)
     reached = [-1] * n
     steps = 0
     achieved = False
@@ -64,6 +83,8 @@ def run_episode(env: gym.Env, policy: Policy, seed: int, follow_subgoals: bool =
         achieved = bool(hits[n - 1])
         if follow_subgoals and u.goal_index < n - 1 and reward == 0:
             obs = u.set_goal_index(u.goal_index + 1)
+        if on_step is not None:
+            on_step(steps, obs, info)
         if terminated or truncated:
             break
     return Episode(success=achieved, steps=steps, subgoals_reached=reached)
@@ -71,5 +92,7 @@ def run_episode(env: gym.Env, policy: Policy, seed: int, follow_subgoals: bool =
 
 def success_share(env: gym.Env, policy: Policy, episodes: int, seed: int = 0, **kw: Any) -> float:
     """Share of ``episodes`` seeded episodes (seeds seed, seed+1, ...) that succeed."""
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
     wins = sum(run_episode(env, policy, seed + e, **kw).success for e in range(episodes))
     return wins / episodes

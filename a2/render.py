@@ -1,0 +1,158 @@
+"""``a2 render``: PNG snapshots of the scripted solver solving one episode of a task.
+
+The solver runs one seeded episode that follows the subgoals in order (as an abstract
+demonstration does). By default (``--frames subgoals``) it writes the first frame and
+the frame where each subgoal is first reached while active, ``DIR/<task>_stepNN.png``,
+plus those frames side by side in ``DIR/<task>_strip.png`` (for ChestPush: the
+paper's row of three stages). ``--frames all`` writes every step's frame as well
+(the strip keeps the key frames only). Earlier ``<task>_step*.png`` files in DIR are
+removed first, so DIR always holds one episode. Generic over the goal-env contract: any task
+whose env accepts ``render_mode="rgb_array"`` and has a scripted solver works.
+PNGs are written with numpy and zlib only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import struct
+import sys
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+STRIP_GAP = 8
+"""White pixels between frames of the strip."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--task", required=True, help="task short name, e.g. griddoorkey15")
+    parser.add_argument("--out", required=True, type=Path, help="directory for the PNGs")
+    parser.add_argument("--seed", type=int, default=0, help="episode seed (default 0)")
+    parser.add_argument(
+        "--frames", choices=("subgoals", "all"), default="subgoals",
+        help="subgoals: first frame and each subgoal's first frame (default); all: every step too",
+    )
+    parser.add_argument(
+        "--max-episode-steps", type=int, default=None,
+        help="override the task's time limit T (e.g. to finish an episode the solver cannot finish in T)",
+    )
+
+
+def write_png(path: Path, image: np.ndarray) -> None:
+    """Write an ``H x W x 3`` (RGB) or ``H x W x 4`` (RGBA) uint8 array as a PNG."""
+    img = np.asarray(image)
+    if img.dtype != np.uint8:
+        if np.issubdtype(img.dtype, np.floating) and img.size and img.max() <= 1.0:
+            img = img * 255.0
+        img = np.clip(img, 0, 255).astype(np.uint8)
+    if img.ndim != 3 or img.shape[2] not in (3, 4) or img.shape[0] < 1 or img.shape[1] < 1:
+        raise ValueError(f"expected an H x W x 3 or H x W x 4 image, got shape {img.shape}")
+    h, w, c = img.shape
+    # Every scanline starts with filter type 0 (none).
+    raw = np.concatenate([np.zeros((h, 1), np.uint8), img.reshape(h, w * c)], axis=1).tobytes()
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    header = struct.pack(">IIBBBBB", w, h, 8, 2 if c == 3 else 6, 0, 0, 0)
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
+    Path(path).write_bytes(png)
+
+
+def strip(frames: list[np.ndarray], gap: int = STRIP_GAP) -> np.ndarray:
+    """Frames side by side on white, top-aligned, ``gap`` pixels apart."""
+    rgb = [np.asarray(f)[..., :3] for f in frames]
+    height = max(f.shape[0] for f in rgb)
+    width = sum(f.shape[1] for f in rgb) + gap * (len(rgb) - 1)
+    out = np.full((height, width, 3), 255, np.uint8)
+    x = 0
+    for f in rgb:
+        out[: f.shape[0], x : x + f.shape[1]] = f
+        x += f.shape[1] + gap
+    return out
+
+
+@dataclass
+class RenderedEpisode:
+    images: dict[int, np.ndarray]
+    """Frame by step: step 0, each reached subgoal's step and, with ``frames="all"``, every step."""
+    reached: dict[int, int]
+    """Subgoal index -> step at which it was first reached while active."""
+    steps: int
+    n_subgoals: int
+    success: bool
+
+    @property
+    def key_steps(self) -> list[int]:
+        """Steps of the strip: the first frame, then each reached subgoal in order."""
+        return [0] + sorted(self.reached.values())
+
+
+def render_episode(
+    task: str, seed: int = 0, frames: str = "subgoals", max_episode_steps: int | None = None
+) -> RenderedEpisode:
+    """Run the task's solver through one subgoal-following episode and grab frames."""
+    from a2.envs import make, make_solver
+    from a2.envs.rollout import run_episode
+
+    kwargs: dict[str, Any] = {"render_mode": "rgb_array"}
+    if max_episode_steps is not None:
+        kwargs["max_episode_steps"] = max_episode_steps
+    env = make(task, **kwargs)
+    u = env.unwrapped
+    solver = make_solver(task, env)
+    images: dict[int, np.ndarray] = {}
+    reached: dict[int, int] = {}
+    active = [0]  # goal index that is active during the next step
+
+    def hook(step: int, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
+        key = step == 0 or frames == "all"
+        if step > 0 and info["is_success"] and active[0] not in reached:
+            reached[active[0]] = step
+            key = True
+        active[0] = u.goal_index
+        if key:
+            img = env.render()
+            if img is None:
+                raise RuntimeError(f"task {task!r}: render() returned nothing in rgb_array mode")
+            images[step] = np.asarray(img).copy()
+
+    try:
+        episode = run_episode(env, solver, seed, follow_subgoals=True, on_step=hook)
+    finally:
+        env.close()
+    return RenderedEpisode(images, reached, episode.steps, int(u.n_subgoals), episode.success)
+
+
+def run(args: argparse.Namespace) -> int:
+    from a2.envs.ceiling import check_task
+
+    problem = check_task(args.task)
+    if problem is None and args.max_episode_steps is not None and args.max_episode_steps < 1:
+        problem = f"--max-episode-steps must be >= 1, got {args.max_episode_steps}"
+    if problem is not None:
+        print(f"a2 render: error: {problem}", file=sys.stderr)
+        return 2
+    ep = render_episode(args.task, args.seed, args.frames, args.max_episode_steps)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    for stale in out.glob(f"{args.task}_step*.png"):  # frames of an earlier run (other seed)
+        stale.unlink()
+    digits = max(2, len(str(max(ep.images))))
+    for step, img in sorted(ep.images.items()):
+        write_png(out / f"{args.task}_step{step:0{digits}d}.png", img)
+    strip_path = out / f"{args.task}_strip.png"
+    write_png(strip_path, strip([ep.images[s] for s in ep.key_steps]))
+    stages = ", ".join(f"subgoal {i} at step {s}" for i, s in sorted(ep.reached.items()))
+    print(f"{args.task} (seed {args.seed}): {ep.steps} steps; {stages or 'no subgoal reached'}")
+    print(f"wrote {len(ep.images)} frames and {strip_path}")
+    if len(ep.reached) < ep.n_subgoals:
+        print(
+            f"a2 render: warning: the solver reached {len(ep.reached)} of {ep.n_subgoals} subgoals "
+            "within the time limit (try another --seed or --max-episode-steps)",
+            file=sys.stderr,
+        )
+    return 0
