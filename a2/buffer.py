@@ -1,0 +1,134 @@
+"""FIFO replay buffer and HER ('future', k = 4) relabelling at storage time, vectorised.
+
+A *segment* is one stored episode (a demonstrated episode yields several, see
+``a2.demo``). With L transitions, arrays are
+
+    obs      (L+1, obs_dim)   states s_0 .. s_L
+    ag       (L+1, goal_dim)  achieved goals of those states
+    goal     (L, goal_dim)    desired goal of transition t (the goal its reward is judged on)
+    action   (L, ...)         actions
+
+HER rule (exact): transition t has ``m_t = L - 1 - t`` *later* transitions t' = t+1..L-1.
+It gets ``min(k, m_t)`` relabelled copies, their goals the achieved goals ``ag[t'+1]``
+(the state each later transition reached) of distinct t' drawn uniformly without
+replacement. So the last transition gets none and the k-th-from-last gets k-1, etc.
+Every copy is stored *in addition* to the original. Rewards and masks of originals and
+copies come from the env's own ``compute_reward`` (never a hard-coded threshold);
+mask = 1 - achieved ("terminate on achieve").
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+
+RewardFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def her_future_pairs(length: int, k: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs (t, t') of the HER 'future' rule: t' > t distinct, min(k, L-1-t) of them per t.
+
+    Returns two int arrays of equal length (t ascending, t' in random order per t).
+    """
+    L = int(length)
+    if L < 2 or k <= 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    t = np.arange(L)[:, None]
+    tp = np.arange(L)[None, :]
+    keys = rng.random((L, L))
+    keys[tp <= t] = 2.0  # earlier or same transitions sort last
+    kk = min(k, L - 1)
+    order = np.argsort(keys, axis=1, kind="stable")[:, :kk]
+    valid = np.arange(kk)[None, :] < (L - 1 - np.arange(L))[:, None]
+    rows = np.broadcast_to(t, order.shape)
+    return rows[valid].astype(np.int64), order[valid].astype(np.int64)
+
+
+def reward_and_mask(reward_fn: RewardFn, next_ag: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Sparse reward from the env and mask = 1 - achieved (reward 0 means achieved)."""
+    r = np.asarray(reward_fn(next_ag, goal), dtype=np.float32).reshape(-1)
+    return r, (r != 0.0).astype(np.float32)
+
+
+def her_transitions(seg: dict[str, np.ndarray], reward_fn: RewardFn, k: int,
+                    rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Originals followed by the HER copies of one segment, rewards/masks recomputed."""
+    L = len(seg["action"])
+    t_rel, t_fut = her_future_pairs(L, k, rng)
+    idx = np.concatenate([np.arange(L), t_rel])
+    goal = np.concatenate([seg["goal"], seg["ag"][t_fut + 1]]).astype(np.float32)
+    next_ag = seg["ag"][idx + 1]
+    reward, mask = reward_and_mask(reward_fn, next_ag, goal)
+    return {
+        "obs": seg["obs"][idx].astype(np.float32),
+        "next_obs": seg["obs"][idx + 1].astype(np.float32),
+        "goal": goal,
+        "action": seg["action"][idx],
+        "reward": reward,
+        "mask": mask,
+    }
+
+
+class ReplayBuffer:
+    """FIFO ring of transitions (obs, next_obs, goal, action, reward, mask), numpy-backed."""
+
+    KEYS = ("obs", "next_obs", "goal", "action", "reward", "mask")
+
+    def __init__(self, capacity: int, obs_dim: int, goal_dim: int,
+                 action_shape: tuple[int, ...], action_dtype: Any = np.float32) -> None:
+        self.capacity = int(capacity)
+        self.shapes = {
+            "obs": ((obs_dim,), np.float32), "next_obs": ((obs_dim,), np.float32),
+            "goal": ((goal_dim,), np.float32), "action": (tuple(action_shape), np.dtype(action_dtype)),
+            "reward": ((), np.float32), "mask": ((), np.float32),
+        }
+        # np.zeros is lazily backed by the OS: a 1e6 buffer costs memory only once used
+        self.data = {k: np.zeros((self.capacity, *s), d) for k, (s, d) in self.shapes.items()}
+        self.ptr = 0
+        self.size = 0
+        self.total_added = 0
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, batch: dict[str, np.ndarray]) -> None:
+        n = len(batch["reward"])
+        if n == 0:
+            return
+        if n > self.capacity:  # only the newest fit
+            batch = {k: v[-self.capacity:] for k, v in batch.items()}
+            n = self.capacity
+        idx = (self.ptr + np.arange(n)) % self.capacity
+        for k in self.KEYS:
+            self.data[k][idx] = batch[k]
+        self.ptr = int((self.ptr + n) % self.capacity)
+        self.size = int(min(self.size + n, self.capacity))
+        self.total_added += n
+
+    def store_segment(self, seg: dict[str, np.ndarray], reward_fn: RewardFn, k: int,
+                      rng: np.random.Generator) -> int:
+        """HER-expand one segment and store it; returns the number of stored transitions."""
+        batch = her_transitions(seg, reward_fn, k, rng)
+        self.add(batch)
+        return len(batch["reward"])
+
+    def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        if self.size == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        idx = rng.integers(0, self.size, size=batch_size)
+        return {k: self.data[k][idx] for k in self.KEYS}
+
+    def state_dict(self) -> dict[str, Any]:
+        """Only the filled part is saved (ring order kept, ptr/size restore it)."""
+        return {"ptr": self.ptr, "size": self.size, "total_added": self.total_added,
+                "capacity": self.capacity,
+                "data": {k: v[: self.size].copy() for k, v in self.data.items()}}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if int(state["capacity"]) != self.capacity:
+            raise ValueError("replay buffer capacity differs from the checkpoint")
+        self.ptr, self.size = int(state["ptr"]), int(state["size"])
+        self.total_added = int(state["total_added"])
+        for k, v in state["data"].items():
+            self.data[k][: self.size] = np.asarray(v)

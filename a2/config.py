@@ -1,0 +1,252 @@
+"""Hyper-parameters of the learning core and the budget scales.
+
+Every number of the method lives here, one typed dataclass per agent plus one for the
+shared training loop, each field with a one-line docstring. ``SCALES`` changes only the
+*budgets* (epochs, cycles, episodes per cycle, gradient steps per episode, test
+episodes); it never changes the method. ``paper`` is the specification exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+# --------------------------------------------------------------------------- agents
+
+
+@dataclass(frozen=True)
+class CommonConfig:
+    """Settings shared by all three agents (SPEC section 2, "Common")."""
+
+    lr: float = 1e-3
+    """Adam learning rate of every network (critics, actor, alpha)."""
+    batch_size: int = 128
+    """Transitions per gradient step."""
+    gamma: float = 0.98
+    """Discount factor."""
+    polyak: float = 0.05
+    """Target update rate: target <- (1 - polyak) * target + polyak * online."""
+    target_clip_low: float = -50.0
+    """Lower clip of the bootstrapped TD target (about -1 / (1 - gamma))."""
+    target_clip_high: float = 0.0
+    """Upper clip of the TD target (rewards are never positive)."""
+
+
+@dataclass(frozen=True)
+class DQNConfig(CommonConfig):
+    """DQN: epsilon-greedy, one Q network plus target, Huber loss, no input normalisation."""
+
+    hidden: tuple[int, ...] = (64, 128, 64)
+    """Hidden layer widths of the Q network (ReLU)."""
+    eps_start: float = 1.0
+    """Upper bound of epsilon (Eq. 1 and the decay schedule)."""
+    eps_end: float = 0.05
+    """Lower bound of epsilon."""
+    eps_decay_steps: float = 5e5
+    """beta of the exponential decay used without AE: eps_end + (start-end) exp(-n/beta)."""
+    act_with_target: bool = True
+    """Act (train and test) with the target Q network, as the original release did."""
+
+
+@dataclass(frozen=True)
+class DDPGConfig(CommonConfig):
+    """DDPG with twin critics (min in the target), epsilon-Gaussian exploration."""
+
+    hidden: tuple[int, ...] = (256, 256, 256)
+    """Hidden widths of actor and critics (ReLU; actor output tanh)."""
+    eps0: float = 0.2
+    """Probability of a uniform random action (Eq. 2 base value, also the no-AE value)."""
+    sigma0: float = 0.05
+    """Std of the Gaussian action noise (Eq. 2 base value, also the no-AE value)."""
+    test_with_target: bool = True
+    """Test episodes use the target actor, as the original release did."""
+    norm_eps: float = 1e-3
+    """Added to the running std of the input normaliser."""
+    norm_clip: float = 5.0
+    """Normalised inputs are clipped to [-norm_clip, norm_clip] (HER convention)."""
+
+
+@dataclass(frozen=True)
+class SACConfig(CommonConfig):
+    """SAC with a tanh-squashed Gaussian actor, twin critics and a learned temperature."""
+
+    hidden: tuple[int, ...] = (256, 256, 256)
+    """Hidden widths of actor and critics (ReLU)."""
+    log_std_min: float = -6.0
+    """Lower clamp of the actor's log std."""
+    log_std_max: float = 1.0
+    """Upper clamp of the actor's log std."""
+    alpha_init: float = 1.0
+    """Initial entropy temperature (learned afterwards)."""
+    target_entropy_per_dim: float = -1.0
+    """Target entropy = this times dim(A), i.e. -dim(A)."""
+    delayed_every: int = 2
+    """Actor, alpha and target-network updates happen every this many gradient steps."""
+    norm_eps: float = 1e-3
+    """Added to the running std of the input normaliser."""
+    norm_clip: float = 5.0
+    """Normalised inputs are clipped to [-norm_clip, norm_clip] (HER convention)."""
+
+
+AGENT_CONFIGS: dict[str, type[CommonConfig]] = {
+    "dqn": DQNConfig,
+    "ddpg": DDPGConfig,
+    "sac": SACConfig,
+}
+
+# --------------------------------------------------------------------------- loop
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """The shared off-policy goal-conditioned training loop (SPEC sections 1 and 3)."""
+
+    epochs: int = 31
+    """Training epochs (the paper's number depends on the task, see PAPER_EPOCHS)."""
+    cycles: int = 50
+    """Cycles per epoch (I)."""
+    episodes_per_cycle: int = 16
+    """Episodes per cycle (J); int(eta * J) of them are demonstrated."""
+    grad_steps_per_episode: int = 40
+    """Gradient steps after every training episode."""
+    test_episodes: int = 30
+    """K: test episodes per epoch for the final goal and for each demo-guided subgoal."""
+    eta: float = 0.0
+    """Share of demonstrated episodes per cycle, in [0, 1]; 0 is vanilla."""
+    tau: float | None = None
+    """AE polyak rate tau_S in (0, 1]; None switches adaptive exploration off."""
+    her_k: int = 4
+    """HER 'future' relabelled copies per transition."""
+    buffer_size: int = 1_000_000
+    """Replay capacity in transitions (FIFO)."""
+
+    def n_demo_episodes(self) -> int:
+        """Demonstrated episodes per cycle: int(eta * J) (tiny epsilon against 0.57*100=56.99...)."""
+        return int(self.eta * self.episodes_per_cycle + 1e-9)
+
+    def is_demo_episode(self, j: int) -> bool:
+        """Episode j (0-based) of a cycle is demonstrated: the LAST int(eta*J) ones are."""
+        return j >= self.episodes_per_cycle - self.n_demo_episodes()
+
+
+# --------------------------------------------------------------------------- scales
+
+PAPER_EPOCHS: dict[str, int] = {
+    "griddoorkey15": 31,
+    "griddoorkey25": 51,
+    "griddoorkey35": 71,
+    "chestpush": 31,
+    "chestpickandplace": 51,
+    "blockstack": 101,
+}
+"""Epochs per task at paper scale (SPEC section 3)."""
+
+
+@dataclass(frozen=True)
+class Scale:
+    """A budget: how long a run is. Never changes the method."""
+
+    name: str
+    epochs: dict[str, int] | None
+    """Epochs per task; None means the paper's per-task numbers (PAPER_EPOCHS)."""
+    cycles: int
+    """Cycles per epoch."""
+    episodes_per_cycle: int
+    """Episodes per cycle (J)."""
+    grad_steps_per_episode: int
+    """Gradient steps after every episode."""
+    test_episodes: int
+    """K test episodes (final goal, and per demo-guided subgoal)."""
+    default_epochs: int = 2
+    """Epochs for tasks missing from ``epochs`` (the test-only toy tasks)."""
+    note: str = ""
+    """What the scale is for."""
+
+    def epochs_for(self, task: str) -> int:
+        table = PAPER_EPOCHS if self.epochs is None else self.epochs
+        return int(table.get(task, self.default_epochs))
+
+
+SCALES: dict[str, Scale] = {
+    "paper": Scale(
+        "paper", None, cycles=50, episodes_per_cycle=16, grad_steps_per_episode=40,
+        test_episodes=30, default_epochs=31,
+        note="SPEC exactly: epochs per task x 50 cycles x 16 episodes, 40 grad steps/episode, K=30.",
+    ),
+    "quick": Scale(
+        "quick",
+        {"griddoorkey15": 12, "griddoorkey25": 12, "griddoorkey35": 12,
+         "chestpush": 6, "chestpickandplace": 6, "blockstack": 6},
+        cycles=1, episodes_per_cycle=16, grad_steps_per_episode=8, test_episodes=4,
+        default_epochs=6,
+        note="laptop figure grid (~1 h for 255 runs on 2 cores): J=16 kept so eta means the same.",
+    ),
+    "smoke": Scale(
+        "smoke", {}, cycles=1, episodes_per_cycle=2, grad_steps_per_episode=2,
+        test_episodes=2, default_epochs=2,
+        note="CI: 2 epochs x 1 cycle x 2 episodes, 2 grad steps, 2 test episodes; seconds per run.",
+    ),
+}
+
+
+def get_scale(name: str) -> Scale:
+    try:
+        return SCALES[name]
+    except KeyError:
+        raise ValueError(f"unknown scale {name!r}; choose one of: {', '.join(SCALES)}") from None
+
+
+def loop_config(task: str, scale: str | Scale, eta: float = 0.0, tau: float | None = None,
+                **overrides: Any) -> LoopConfig:
+    """The loop settings of ``task`` at ``scale`` with the method knobs eta and tau."""
+    s = get_scale(scale) if isinstance(scale, str) else scale
+    cfg = LoopConfig(
+        epochs=s.epochs_for(task), cycles=s.cycles, episodes_per_cycle=s.episodes_per_cycle,
+        grad_steps_per_episode=s.grad_steps_per_episode, test_episodes=s.test_episodes,
+        eta=float(eta), tau=None if tau is None else float(tau),
+    )
+    return replace(cfg, **overrides) if overrides else cfg
+
+
+def agent_config(agent: str, **overrides: Any) -> CommonConfig:
+    try:
+        cls = AGENT_CONFIGS[agent]
+    except KeyError:
+        raise ValueError(f"unknown agent {agent!r}; choose one of: {', '.join(AGENT_CONFIGS)}") from None
+    return cls(**overrides)
+
+
+def to_dict(cfg: Any) -> dict[str, Any]:
+    """JSON-friendly dict of a config dataclass (tuples become lists)."""
+    out = asdict(cfg)
+    for k, v in out.items():
+        if isinstance(v, tuple):
+            out[k] = list(v)
+    return out
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """Field name -> one-line docstring, read from the class source (for tests and docs)."""
+    import ast
+    import inspect
+    import textwrap
+
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if klass is object or not hasattr(klass, "__dataclass_fields__"):
+            continue
+        tree = ast.parse(textwrap.dedent(inspect.getsource(klass)))
+        body = tree.body[0].body  # type: ignore[attr-defined]
+        for node, nxt in zip(body, body[1:] + [None]):
+            if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                if (isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant)
+                        and isinstance(nxt.value.value, str)):
+                    docs[node.target.id] = nxt.value.value.strip()
+    return {f.name: docs.get(f.name, "") for f in fields(cls)}
+
+
+__all__ = [
+    "AGENT_CONFIGS", "CommonConfig", "DDPGConfig", "DQNConfig", "LoopConfig", "PAPER_EPOCHS",
+    "SACConfig", "SCALES", "Scale", "agent_config", "field_docs", "get_scale",
+    "loop_config", "to_dict",
+]

@@ -1,0 +1,98 @@
+"""Adaptive exploration (AE): the paper's Eqs. 1-4, each in one named function.
+
+``S`` is the vector of per-subgoal success rates (polyak-averaged, Eq. 4), ``S_0 = 0``.
+The subgoal that is active when acting picks its entry; an episode without a
+demonstration acts on the final goal, i.e. the last entry.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def eq1_dqn_epsilon(S: np.ndarray, eps_start: float = 1.0, eps_end: float = 0.05) -> np.ndarray:
+    """Eq. 1 (DQN, epsilon-greedy): eps_i = eps_end + (eps_start - eps_end) * (1 - S_i)."""
+    return eps_end + (eps_start - eps_end) * (1.0 - np.asarray(S, dtype=np.float64))
+
+
+def dqn_epsilon_decay(n_steps: int, eps_start: float = 1.0, eps_end: float = 0.05,
+                      beta: float = 5e5) -> float:
+    """DQN without AE: eps = eps_end + (eps_start - eps_end) * exp(-n / beta), n = env steps so far."""
+    return eps_end + (eps_start - eps_end) * math.exp(-float(n_steps) / beta)
+
+
+def eq2_ddpg_eps_sigma(S: np.ndarray, eps0: float = 0.2, sigma0: float = 0.05) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 2 (DDPG, epsilon-Gaussian): eps_i = eps0 (1 - S_i), sigma_i = sigma0 (1 - S_i)."""
+    one_minus = 1.0 - np.asarray(S, dtype=np.float64)
+    return eps0 * one_minus, sigma0 * one_minus
+
+
+def eq3_sac_std_scale(S: np.ndarray) -> np.ndarray:
+    """Eq. 3 (SAC): the learnt policy std (sigma_0) is multiplied by (1 - S_i) when collecting."""
+    return 1.0 - np.asarray(S, dtype=np.float64)
+
+
+def eq4_polyak_success(S_prev: np.ndarray, S_new: np.ndarray, tau: float) -> np.ndarray:
+    """Eq. 4: S_m = (1 - tau_S) S_{m-1} + tau_S S_new (tau_S = 1: no averaging)."""
+    return (1.0 - tau) * np.asarray(S_prev, dtype=np.float64) + tau * np.asarray(S_new, dtype=np.float64)
+
+
+class AdaptiveExploration:
+    """Per-subgoal exploration parameters of one agent, with or without AE.
+
+    ``tau=None`` switches AE off: the parameters are the agent's fixed / decaying
+    defaults for every subgoal and ``S`` is never updated (reported as NaN).
+    """
+
+    def __init__(self, agent: str, n_subgoals: int, tau: float | None, agent_cfg) -> None:
+        if tau is not None and not 0.0 < tau <= 1.0:
+            raise ValueError(f"tau must be in (0, 1], got {tau}")
+        self.agent = agent
+        self.n = int(n_subgoals)
+        self.tau = tau
+        self.cfg = agent_cfg
+        self.S = np.zeros(self.n, dtype=np.float64)
+
+    @property
+    def enabled(self) -> bool:
+        return self.tau is not None
+
+    def update(self, S_new: np.ndarray) -> None:
+        """Once per epoch, from the demonstration-guided test success rates (Eq. 4)."""
+        if self.enabled:
+            self.S = eq4_polyak_success(self.S, S_new, float(self.tau))
+
+    def reported_S(self) -> np.ndarray:
+        return self.S.copy() if self.enabled else np.full(self.n, np.nan)
+
+    def params(self, env_steps: int) -> dict[str, np.ndarray]:
+        """Every exploration parameter as a per-subgoal vector (keys: eps, sigma, std_scale)."""
+        c = self.cfg
+        if self.agent == "dqn":
+            if self.enabled:
+                eps = eq1_dqn_epsilon(self.S, c.eps_start, c.eps_end)
+            else:
+                eps = np.full(self.n, dqn_epsilon_decay(env_steps, c.eps_start, c.eps_end, c.eps_decay_steps))
+            return {"eps": eps}
+        if self.agent == "ddpg":
+            if self.enabled:
+                eps, sigma = eq2_ddpg_eps_sigma(self.S, c.eps0, c.sigma0)
+            else:
+                eps, sigma = np.full(self.n, c.eps0), np.full(self.n, c.sigma0)
+            return {"eps": eps, "sigma": sigma}
+        if self.agent == "sac":
+            scale = eq3_sac_std_scale(self.S) if self.enabled else np.ones(self.n)
+            return {"std_scale": scale}
+        raise ValueError(f"unknown agent {self.agent!r}")
+
+    def for_subgoal(self, i: int, env_steps: int) -> dict[str, float]:
+        """The parameters the active subgoal ``i`` selects."""
+        return {k: float(v[i]) for k, v in self.params(env_steps).items()}
+
+    def state_dict(self) -> dict:
+        return {"S": self.S.copy(), "tau": self.tau}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.S = np.asarray(state["S"], dtype=np.float64).copy()

@@ -1,0 +1,59 @@
+"""Config dataclasses and the budget scales."""
+
+from dataclasses import fields
+
+import pytest
+
+from a2.config import (AGENT_CONFIGS, PAPER_EPOCHS, SCALES, LoopConfig, agent_config, field_docs,
+                       get_scale, loop_config)
+
+BUDGET_FIELDS = {"epochs", "cycles", "episodes_per_cycle", "grad_steps_per_episode", "test_episodes"}
+
+
+@pytest.mark.parametrize("cls", [*AGENT_CONFIGS.values(), LoopConfig])
+def test_every_field_has_a_one_line_docstring(cls):
+    docs = field_docs(cls)
+    assert docs and all(docs.values()), {k: v for k, v in docs.items() if not v}
+    assert all("\n" not in d for d in docs.values())
+
+
+def test_paper_scale_is_the_spec():
+    s = get_scale("paper")
+    assert (s.cycles, s.episodes_per_cycle, s.grad_steps_per_episode, s.test_episodes) == (50, 16, 40, 30)
+    assert PAPER_EPOCHS == {"griddoorkey15": 31, "griddoorkey25": 51, "griddoorkey35": 71,
+                            "chestpush": 31, "chestpickandplace": 51, "blockstack": 101}
+    for task, e in PAPER_EPOCHS.items():
+        assert loop_config(task, "paper").epochs == e
+    c = agent_config("ddpg")
+    assert (c.lr, c.batch_size, c.gamma, c.polyak, c.hidden) == (1e-3, 128, 0.98, 0.05, (256, 256, 256))
+    assert (c.eps0, c.sigma0) == (0.2, 0.05)
+    assert agent_config("dqn").hidden == (64, 128, 64)
+    s = agent_config("sac")
+    assert (s.log_std_min, s.log_std_max, s.alpha_init, s.delayed_every) == (-6.0, 1.0, 1.0, 2)
+    lc = LoopConfig()
+    assert (lc.her_k, lc.buffer_size) == (4, 1_000_000)
+
+
+@pytest.mark.parametrize("task", list(PAPER_EPOCHS))
+def test_scales_change_only_budgets(task):
+    ref = loop_config(task, "paper", eta=0.75, tau=0.3)
+    for name in SCALES:
+        cfg = loop_config(task, name, eta=0.75, tau=0.3)
+        for f in fields(LoopConfig):
+            if f.name not in BUDGET_FIELDS:
+                assert getattr(cfg, f.name) == getattr(ref, f.name), (name, f.name)
+
+
+@pytest.mark.parametrize("eta,n", [(0.0, 0), (0.25, 4), (0.5, 8), (0.75, 12), (1.0, 16)])
+def test_demonstrated_episodes_per_cycle_are_the_last_ones(eta, n):
+    cfg = LoopConfig(eta=eta, episodes_per_cycle=16)
+    assert cfg.n_demo_episodes() == n
+    flags = [cfg.is_demo_episode(j) for j in range(16)]
+    assert flags == [False] * (16 - n) + [True] * n
+
+
+def test_unknown_names_give_clear_errors():
+    with pytest.raises(ValueError, match="choose one of"):
+        get_scale("huge")
+    with pytest.raises(ValueError, match="choose one of"):
+        agent_config("ppo")

@@ -1,0 +1,64 @@
+"""Adaptive exploration: Eqs. 1-4 and the per-agent parameters, against hand values."""
+
+import math
+
+import numpy as np
+import pytest
+
+from a2.config import agent_config
+from a2.explore import (AdaptiveExploration, dqn_epsilon_decay, eq1_dqn_epsilon, eq2_ddpg_eps_sigma,
+                        eq3_sac_std_scale, eq4_polyak_success)
+
+
+def test_equations():
+    S = np.array([0.0, 0.5, 1.0])
+    np.testing.assert_allclose(eq1_dqn_epsilon(S), [1.0, 0.525, 0.05])
+    eps, sig = eq2_ddpg_eps_sigma(S)
+    np.testing.assert_allclose(eps, [0.2, 0.1, 0.0])
+    np.testing.assert_allclose(sig, [0.05, 0.025, 0.0])
+    np.testing.assert_allclose(eq3_sac_std_scale(S), [1.0, 0.5, 0.0])
+    np.testing.assert_allclose(eq4_polyak_success([0.0, 0.5], [1.0, 0.0], 0.3), [0.3, 0.35])
+    np.testing.assert_allclose(eq4_polyak_success([0.2, 0.5], [1.0, 0.0], 1.0), [1.0, 0.0])
+    assert dqn_epsilon_decay(0) == pytest.approx(1.0)
+    assert dqn_epsilon_decay(5e5) == pytest.approx(0.05 + 0.95 * math.exp(-1))
+
+
+@pytest.mark.parametrize("agent", ["dqn", "ddpg", "sac"])
+def test_ae_update_sequence(agent):
+    ae = AdaptiveExploration(agent, 3, 0.3, agent_config(agent))
+    np.testing.assert_array_equal(ae.S, 0.0)  # S_0 = 0
+    ae.update(np.array([1.0, 0.5, 0.0]))
+    np.testing.assert_allclose(ae.S, [0.3, 0.15, 0.0])
+    ae.update(np.array([1.0, 1.0, 1.0]))
+    S = np.array([0.51, 0.405, 0.3])
+    np.testing.assert_allclose(ae.S, S)
+    p = ae.params(env_steps=123456)
+    if agent == "dqn":
+        np.testing.assert_allclose(p["eps"], 0.05 + 0.95 * (1 - S))
+    elif agent == "ddpg":
+        np.testing.assert_allclose(p["eps"], 0.2 * (1 - S))
+        np.testing.assert_allclose(p["sigma"], 0.05 * (1 - S))
+    else:
+        np.testing.assert_allclose(p["std_scale"], 1 - S)
+    sel = ae.for_subgoal(1, 0)
+    assert all(v == pytest.approx(p[k][1]) for k, v in sel.items())
+
+
+@pytest.mark.parametrize("agent", ["dqn", "ddpg", "sac"])
+def test_without_ae_the_defaults_hold(agent):
+    ae = AdaptiveExploration(agent, 2, None, agent_config(agent))
+    ae.update(np.array([1.0, 1.0]))  # ignored
+    assert np.all(np.isnan(ae.reported_S()))
+    p = ae.params(env_steps=250000)
+    if agent == "dqn":
+        np.testing.assert_allclose(p["eps"], 0.05 + 0.95 * math.exp(-0.5))
+    elif agent == "ddpg":
+        np.testing.assert_allclose(p["eps"], 0.2)
+        np.testing.assert_allclose(p["sigma"], 0.05)
+    else:
+        np.testing.assert_allclose(p["std_scale"], 1.0)
+
+
+def test_bad_tau():
+    with pytest.raises(ValueError, match="tau"):
+        AdaptiveExploration("dqn", 2, 0.0, agent_config("dqn"))
