@@ -1,0 +1,1 @@
+"""Robot manipulation tasks (Franka Panda in pybullet): ChestPush, ChestPickAndPlace, BlockStack."""
