@@ -1,0 +1,38 @@
+# A2 reproduction: from training runs to the paper's figures, statistics and claims.
+#
+#   snakemake -n                         # plan (paper scale: 255 runs)
+#   snakemake -j2 --config scale=quick   # a first look on a laptop
+#   snakemake --profile profiles/slurm   # paper scale on a SLURM cluster
+#   snakemake --report report.html       # self-contained HTML report
+#
+# The figures are declared once, in config/figures.yaml; the run grid and every
+# target below are derived from it (workflow/scripts/figspec.py).
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+
+
+report: "workflow/report/workflow.rst"
+
+
+rule all:
+    """Every figure, the statistics, the claims report, the cost table and the sheet."""
+    input:
+        figure_outputs(SCALE, PANELS + FIGURES),
+        analysis_outputs(SCALE),
+        render_outputs(SCALE),
+        paper_output(SCALE),
+    default_target: True
+
+
+include: "workflow/rules/train.smk"
+include: "workflow/rules/figures.smk"
+include: "workflow/rules/analysis.smk"
+include: "workflow/rules/paper.smk"
+include: "workflow/rules/targets.smk"

@@ -1,0 +1,47 @@
+# Settings of the figure workflow (validated against workflow/schemas/config.schema.yaml).
+# Override any key on the command line, e.g.  snakemake -j2 --config scale=quick
+
+# Training budget: paper (SPEC section 3, cluster-sized), quick (a first look on a
+# laptop), smoke (CI: minutes). Results go to results/<scale>/, figures to figures/<scale>/.
+scale: paper
+
+# Training seeds (the paper: five).
+seeds: [11, 22, 33, 44, 55]
+
+# Band drawn around the mean curve: minmax (across seeds, as the original) or
+# bootstrap95 (95% percentile-bootstrap CI of the mean across seeds).
+band: minmax
+
+# Trailing running-mean window (epochs) applied to the plotted mean and band
+# (the original plotted a 5-epoch running mean). 1 = no smoothing.
+smoothing_window: 5
+
+# false: every declared run must exist before a figure is aggregated (missing
+# ones are trained first). true: aggregate and plot whatever runs have finished,
+# train nothing new for the figures, and mark curves with their number of seeds.
+allow_partial: false
+
+# Dashed ceiling line = success share of the scripted solver (a2 ceiling).
+ceiling: true
+ceiling_episodes: {paper: 200, quick: 30, smoke: 2}
+ceiling_seed: 0
+
+# Task snapshots (a2 render) for the paper sheet's task figure.
+render: false
+
+# Threads per training run (the rule's `threads:`; also OMP/MKL threads).
+train_threads: 1
+
+# Cluster resources. Runtime comes from config/cost_table.csv (seconds_per_run x
+# runtime_safety, + 5 min); default_runtime_min is used where the table has no row.
+mem_mb_train: 4000
+mem_mb_default: 2000
+runtime_safety: 1.5
+default_runtime_min: 1440
+
+# Statistics and claims.
+final_epochs: 5            # final success of a seed = mean of its last this-many epochs
+bootstrap_samples: 10000   # resamples for every bootstrap CI
+bootstrap_seed: 0
+min_effect: 0.05           # a difference must exceed this (success-rate units) to count
+equivalence_margin: 0.10   # "changes little" = the whole CI of the spread stays below this

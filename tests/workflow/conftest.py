@@ -1,0 +1,168 @@
+"""Helpers for the workflow tests: a throw-away copy of the workflow and synthetic runs."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+
+import figspec  # noqa: E402
+
+WORKFLOW_PARTS = ["Snakefile", "workflow", "config", "profiles", "paper"]
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "e2e: end-to-end run of the whole workflow at the smoke scale (slow)")
+
+
+def copy_workflow(dest: Path) -> Path:
+    """The workflow files (not results, not the package) in ``dest``."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for part in WORKFLOW_PARTS:
+        src = REPO / part
+        if src.is_dir():
+            shutil.copytree(src, dest / part, ignore=shutil.ignore_patterns("__pycache__", "*.pdf"))
+        elif src.exists():
+            shutil.copy2(src, dest / part)
+    return dest
+
+
+def snakemake(workdir: Path, *args: str, timeout: float = 600, check: bool = True) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    if str(Path(sys.executable).parent) not in env.get("PATH", "").split(os.pathsep):
+        env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    env.setdefault("MPLBACKEND", "Agg")
+    cmd = [sys.executable, "-m", "snakemake", "--directory", str(workdir), "-s", str(workdir / "Snakefile"),
+           *args]
+    proc = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake {' '.join(args)} failed ({proc.returncode}):\n"
+                             f"{proc.stdout[-4000:]}\n{proc.stderr[-6000:]}")
+    return proc
+
+
+def job_counts(output: str) -> dict[str, int]:
+    """Parse the 'Job stats' table of a (dry) run."""
+    counts, in_table = {}, False
+    for line in output.splitlines():
+        parts = line.split()
+        if parts[:2] == ["job", "count"]:
+            in_table = True
+            continue
+        if in_table:
+            if len(parts) == 2 and parts[1].isdigit():
+                counts[parts[0]] = int(parts[1])
+            elif parts and not set(parts[0]) <= set("-"):
+                break
+    return counts
+
+
+def synthetic_curve(variant: figspec.Variant, seed: int, epochs: int, task: str) -> np.ndarray:
+    """Success curves with a clear ordering: demonstrations help, eta = 1 hurts a little."""
+    rng = np.random.default_rng(seed * 1000 + int(variant.eta * 100) + int((variant.tau or 0) * 10))
+    hard = {"chestpush": 1.0, "chestpickandplace": 1.5, "blockstack": 2.0}.get(task, 0.7)
+    speed = {0.0: 0.15, 0.25: 0.4, 0.5: 0.8, 0.75: 0.8, 1.0: 0.45}[variant.eta] / hard
+    top = 0.3 if variant.eta == 0 else 0.9
+    t = np.arange(1, epochs + 1)
+    noise = 0.02 if variant.tau is not None else 0.08
+    y = top * (1 - np.exp(-speed * t)) + rng.normal(0, noise, epochs)
+    return np.clip(y, 0, 1)
+
+
+def write_run(root: Path, scale: str, run: figspec.Run, variant: figspec.Variant, epochs: int) -> None:
+    d = root / run.dir(scale)
+    d.mkdir(parents=True, exist_ok=True)
+    y = synthetic_curve(variant, run.seed, epochs, run.task)
+    lines = ["epoch,env_steps,grad_steps,wall_s,test_success,demo_success_0,ae_rate_0"]
+    for e in range(1, epochs + 1):
+        lines.append(f"{e},{e * 800},{e * 640},{e * 1.5:.2f},{y[e - 1]:.4f},0.5,0.5")
+    (d / "progress.csv").write_text("\n".join(lines) + "\n")
+    (d / "run.json").write_text(json.dumps({"task": run.task, "agent": run.agent, "seed": run.seed}))
+    bench = root / f"results/{scale}/benchmarks/train/{run.stem()}.tsv"
+    bench.parent.mkdir(parents=True, exist_ok=True)
+    bench.write_text("s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+                     f"{epochs * 1.5:.2f}\t0:00:10\t300.0\t900.0\t280.0\t290.0\t0\t0\t90\t{epochs * 1.4:.2f}\n")
+
+
+def write_synthetic(root: Path, scale: str, seeds, epochs: int = 12, skip=(), ceilings: bool = True) -> list:
+    """Synthetic outputs for every run of the declared grid (except those in ``skip``)."""
+    spec = figspec.load(root / "config" / "figures.yaml")
+    variants = {v.key: v for v in spec.variants.values()}
+    written = []
+    for run in spec.runs(seeds):
+        if run in skip:
+            continue
+        v = variants[f"eta{run.eta}-tau{run.tau}"]
+        write_run(root, scale, run, v, epochs)
+        written.append(run)
+    if ceilings:
+        for task in spec.tasks:
+            p = root / f"results/{scale}/ceiling/{task}.json"
+            p.parent.mkdir(parents=True, exist_ok=True)
+            p.write_text(json.dumps({"task": task, "episodes": 10, "seed": 0, "solver_success": 0.95,
+                                     "random_success": 0.0, "max_episode_steps": 50}))
+    return written
+
+
+@pytest.fixture
+def spec() -> figspec.FigureSpec:
+    return figspec.load(REPO / "config" / "figures.yaml")
+
+
+@pytest.fixture
+def workdir(tmp_path) -> Path:
+    return copy_workflow(tmp_path / "wf")
+
+
+__all__ = ["REPO", "copy_workflow", "snakemake", "job_counts", "write_synthetic", "math"]
+
+
+FAKE_A2 = '''#!{python}
+"""Stand-in for the a2 command in workflow tests: instant, deterministic outputs."""
+import argparse, json, os, sys, zlib
+p = argparse.ArgumentParser()
+p.add_argument("command")
+for a in ("--task", "--agent", "--eta", "--tau", "--seed", "--scale", "--out", "--episodes", "--threads"):
+    p.add_argument(a)
+a = p.parse_args()
+if a.command == "train":
+    os.makedirs(a.out, exist_ok=True)
+    h = zlib.crc32(f"{{a.task}}{{a.agent}}{{a.eta}}{{a.tau}}{{a.seed}}".encode()) % 100 / 1000
+    rows = ["epoch,env_steps,grad_steps,wall_s,test_success"]
+    for e in range(1, 5):
+        rows.append(f"{{e}},{{100 * e}},{{10 * e}},0.1,{{min(1.0, float(a.eta) * e / 4 + h):.4f}}")
+    with open(os.path.join(a.out, "checkpoint.pt"), "w") as fh:
+        fh.write("resume state")
+    with open(os.path.join(a.out, "progress.csv"), "w") as fh:
+        fh.write("\\n".join(rows) + "\\n")
+    with open(os.path.join(a.out, "run.json"), "w") as fh:
+        json.dump(vars(a), fh)
+elif a.command == "ceiling":
+    with open(a.out, "w") as fh:
+        json.dump({{"task": a.task, "episodes": int(a.episodes), "seed": int(a.seed), "solver_success": 0.9,
+                   "random_success": 0.0, "max_episode_steps": 50}}, fh)
+else:
+    sys.exit("fake a2: unsupported command " + a.command)
+'''
+
+
+@pytest.fixture
+def fake_a2(tmp_path, monkeypatch) -> Path:
+    """Put an instant fake ``a2`` first on PATH (for tests of the DAG logic, not of training)."""
+    bindir = tmp_path / "fakebin"
+    bindir.mkdir()
+    exe = bindir / "a2"
+    exe.write_text(FAKE_A2.format(python=sys.executable))
+    exe.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bindir}{os.pathsep}{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
+    return exe

@@ -1,0 +1,150 @@
+"""Aggregation, plots, statistics, claims and cost table on synthetic progress files."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import write_synthetic
+
+import aggregate
+import claims as claims_mod
+import cost
+import figspec
+import plot
+import stats
+
+
+@pytest.fixture
+def tree(tmp_path):
+    """A results tree with every run of the grid for two seeds (12 epochs each)."""
+    (tmp_path / "config").mkdir()
+    from conftest import REPO
+    (tmp_path / "config" / "figures.yaml").write_text((REPO / "config" / "figures.yaml").read_text())
+    return tmp_path
+
+
+def test_aggregate_panel_is_tidy_and_complete(tree, spec):
+    write_synthetic(tree, "smoke", [11, 22], epochs=12)
+    tidy, missing = aggregate.aggregate_panel(spec, "fig3a", "smoke", [11, 22], allow_partial=False, root=tree)
+    assert missing == []
+    assert list(tidy.columns) == aggregate.COLUMNS
+    assert set(tidy.variant) == {v.id for v in spec.panel("fig3a").variants}
+    assert len(tidy) == 5 * 2 * 12
+    assert tidy.groupby(["variant", "seed"]).epoch.apply(list).map(lambda e: e == list(range(1, 13))).all()
+    assert tidy.success.between(0, 1).all()
+
+
+def test_missing_runs_stop_aggregation_with_a_list(tree, spec):
+    panel = spec.panel("fig4d")
+    gone = [figspec.Run("chestpush", "ddpg", "0.75", "0.3", 22), figspec.Run("chestpush", "ddpg", "0", "none", 11)]
+    write_synthetic(tree, "smoke", [11, 22], skip=gone)
+    bad = tree / figspec.Run("chestpush", "ddpg", "0.75", "none", 11).progress("smoke")
+    bad.write_text("epoch,env_steps\n1,5\n")  # no test_success column
+    with pytest.raises(aggregate.MissingRunsError) as err:
+        aggregate.aggregate_panel(spec, panel.id, "smoke", [11, 22], allow_partial=False, root=tree)
+    text = str(err.value)
+    for run in gone:
+        assert run.progress("smoke") in text
+    assert "unreadable" in text and "allow_partial=true" in text
+    assert len(err.value.missing) == 3
+
+
+def test_partial_mode_annotates_seed_counts(tree, spec, tmp_path):
+    gone = [figspec.Run("griddoorkey15", "dqn", "0.75", "none", s) for s in (22, 33)]
+    write_synthetic(tree, "smoke", [11, 22, 33], skip=gone)
+    tidy, missing = aggregate.aggregate_panel(spec, "fig4a", "smoke", [11, 22, 33], allow_partial=True, root=tree)
+    assert len(missing) == 2
+    assert tidy[tidy.variant == "ad"].seed.unique().tolist() == [11]
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots()
+    plot.draw_panel(ax, spec.panel("fig4a"), tidy, "name", "minmax", 5, 3, {"griddoorkey15": 0.9})
+    labels = ax.get_legend_handles_labels()[1]
+    plt.close(fig)
+    assert "AD (1/3 seeds)" in labels
+    assert "vanilla" in labels and "ADAE" in labels and "scripted solver" in labels
+    # and the files themselves
+    csv = tmp_path / "p.csv"
+    tidy.to_csv(csv, index=False)
+    out = [tmp_path / "p.pdf", tmp_path / "p.png"]
+    plot.plot_panel(spec, "fig4a", pd.read_csv(csv), "bootstrap95", 3, 3, {}, out)
+    assert all(p.stat().st_size > 1000 for p in out)
+
+
+def test_curve_band_and_smoothing():
+    df = pd.DataFrame({"epoch": [1, 2, 3] * 2, "seed": [1] * 3 + [2] * 3, "success": [0, 0.2, 0.4, 0.2, 0.4, 1.0]})
+    c = plot.curve(df, "minmax", window=1)
+    assert np.allclose(c["mean"], [0.1, 0.3, 0.7]) and np.allclose(c["low"], [0, 0.2, 0.4])
+    assert np.allclose(c["high"], [0.2, 0.4, 1.0])
+    s = plot.curve(df, "minmax", window=2)
+    assert np.allclose(s["mean"], [0.1, 0.2, 0.5])  # trailing running mean
+    b = plot.curve(df, "bootstrap95", window=1)
+    assert (b["low"] <= b["mean"] + 1e-12).all() and (b["mean"] <= b["high"] + 1e-12).all()
+
+
+def test_statistics():
+    assert stats.iqm([0, 1, 2, 3, 100]) == pytest.approx(2.0)
+    assert stats.auc(np.array([0.0, 1.0])) == pytest.approx(0.5)
+    assert stats.auc(np.array([1.0, 1.0, 1.0])) == pytest.approx(1.0)
+    rng = np.random.default_rng(0)
+    lo, hi = stats.bootstrap_ci([0.2, 0.4, 0.6], 2000, rng)
+    assert 0.2 <= lo < 0.4 < hi <= 0.6
+
+
+def test_stats_and_claims_end_to_end(tree, spec):
+    write_synthetic(tree, "smoke", [11, 22, 33, 44, 55], epochs=12)
+    tidy = pd.concat([aggregate.aggregate_panel(spec, p.id, "smoke", [11, 22, 33, 44, 55], False, tree)[0]
+                      for p in spec.panels], ignore_index=True)
+    seeds = stats.per_seed(tidy, 5)
+    assert len(seeds) == sum(len(p.variants) for p in spec.panels) * 5
+    summary = stats.summarise(tidy, seeds, 1000, 0)
+    assert len(summary) == sum(len(p.variants) for p in spec.panels)
+    assert (summary.final_ci_low <= summary.final_mean).all() and (summary.final_mean <= summary.final_ci_high).all()
+    md = stats.stats_markdown(summary, "smoke", 5)
+    assert md.count("## fig") == 15
+    cl = claims_mod.build_claims(spec)
+    claims_mod.evaluate(cl, claims_mod.Data(seeds, 2000, 0), 0.05, 0.1)
+    verdict = {c.id: c.verdict for c in cl}
+    # the synthetic curves are built so that demonstrations clearly help and tau does nothing
+    assert verdict["C1"] == "supports" and verdict["C2"] == "supports"
+    assert verdict["C5"] == "supports" and verdict["C7"] == "supports"
+    assert all(v in ("supports", "contradicts", "cannot tell") for v in verdict.values())
+    text = claims_mod.to_markdown(cl, "smoke", 5, dict(final_epochs=5, bootstrap_samples=2000, min_effect=0.05,
+                                                        equivalence_margin=0.1))
+    assert text.count("\n## C") == 10
+    assert "<table>" in claims_mod.markdown_to_html(text, "t")
+    assert claims_mod.to_latex(cl).count("\\\\") == 11  # header + ten claims
+
+
+def test_verdict_rules():
+    df = pd.DataFrame([dict(panel="p", variant=v, seed=s, final=f, auc=f)
+                       for v, base in (("a", 0.8), ("b", 0.2), ("c", 0.0), ("d", 0.01))
+                       for s, f in zip(range(5), base + np.array([0, .01, -.01, .02, -.02]))])
+    data = claims_mod.Data(df, 2000, 0)
+
+    def check(a, b, kind="greater"):
+        ch = claims_mod.Check("p", "x", kind, lambda get: get("p", a, "auc") - get("p", b, "auc"),
+                              [("p", a), ("p", b)])
+        c = claims_mod.Claim("X", "t", "t", [ch])
+        claims_mod.evaluate([c], data, 0.05, 0.1)
+        return ch.verdict, ch.note
+
+    assert check("a", "b")[0] == "supports"
+    assert check("b", "a")[0] == "contradicts"
+    assert check("c", "d") == ("cannot tell", "nothing learned at this scale")
+    assert claims_mod.claim_verdict(["supports", "cannot tell"]) == "supports"
+    assert claims_mod.claim_verdict(["supports", "contradicts", "supports"]) == "cannot tell"
+    assert claims_mod.claim_verdict(["contradicts", "contradicts", "cannot tell"]) == "contradicts"
+
+
+def test_cost_table(tree, spec):
+    runs = write_synthetic(tree, "smoke", [11], epochs=4)
+    bench = [(r.task, r.agent, str(tree / f"results/smoke/benchmarks/train/{r.stem()}.tsv")) for r in runs]
+    measured = cost.measured(bench, threads=1)
+    assert len(measured) == 51 and measured.seconds.gt(0).all()
+    table = {(t, a, "paper"): {"seconds_per_run": 3600.0} for t, a in {(r.task, r.agent) for r in runs}}
+    df, totals = cost.cost_tables(runs, "smoke", measured, table, 1)
+    assert totals["paper_core_hours_table"] == pytest.approx(51.0)
+    assert np.isnan(totals["quick_core_hours_table"])
+    md = cost.markdown(df, totals, "smoke", True)
+    assert "Projected paper-scale total for these 51 runs: 51 core-hours." in md
+    assert figspec.estimate_core_hours(runs, "paper", table) == (pytest.approx(51.0), [])
+    assert figspec.estimate_core_hours(runs, "quick", table)[0] is None

@@ -1,0 +1,63 @@
+"""End-to-end: the whole DAG at the smoke scale with the real ``a2`` (select with ``-m e2e``).
+
+The full smoke grid is 255 runs of a few seconds each (mostly interpreter and torch start-up),
+about 15-20 minutes on 2 cores, so CI runs it with one seed (51 runs). Set
+A2_E2E_SEEDS=11,22,33,44,55 to run all five.
+"""
+
+import os
+import time
+
+import pandas as pd
+import pytest
+from conftest import REPO, copy_workflow, job_counts, snakemake
+
+import figspec
+
+SEEDS = [int(s) for s in os.environ.get("A2_E2E_SEEDS", "11").split(",")]
+
+
+def _unbuildable(spec):
+    try:
+        from a2.envs.ceiling import check_task
+    except ImportError as err:  # pragma: no cover - the package itself is missing
+        return [f"a2 is not importable: {err}"]
+    return [p for p in (check_task(t) for t in spec.tasks) if p]
+
+
+@pytest.mark.e2e
+def test_smoke_scale_runs_the_whole_dag(tmp_path):
+    spec = figspec.load(REPO / "config" / "figures.yaml")
+    problems = _unbuildable(spec)
+    if problems:
+        pytest.skip("not every task of the figures can be built yet: " + "; ".join(problems))
+    wd = copy_workflow(tmp_path / "wf")
+    seeds = "[" + ",".join(map(str, SEEDS)) + "]"
+    start = time.monotonic()
+    proc = snakemake(wd, "-j2", "--config", "scale=smoke", f"seeds={seeds}", timeout=1800)
+    wall = time.monotonic() - start
+    print(f"smoke end-to-end with seeds {SEEDS}: {wall:.0f} s")
+    assert job_counts(proc.stdout + proc.stderr).get("train") == len(spec.runs(SEEDS))
+
+    for fid in [p.id for p in spec.panels] + spec.figure_ids():
+        for ext in ("pdf", "png"):
+            assert (wd / f"figures/smoke/{fid}.{ext}").stat().st_size > 1000, (fid, ext)
+    for name in ["stats.csv", "stats.md", "claims.md", "claims.html", "cost.csv", "cost.md", "per_seed.csv"]:
+        assert (wd / "results/smoke" / name).stat().st_size > 100, name
+
+    for fig in spec.figure_ids():
+        tidy = pd.read_csv(wd / f"results/smoke/{fig}.csv")
+        for panel in spec.panels_of(fig):
+            sub = tidy[tidy.panel == panel.id]
+            got = set(zip(sub.variant, sub.seed))
+            want = {(v.id, s) for v in panel.variants for s in SEEDS}
+            assert got == want, (panel.id, want - got)
+    claims = (wd / "results/smoke/claims.md").read_text()
+    for cid in [f"C{i}" for i in range(1, 11)]:
+        assert f"## {cid}:" in claims
+    stats = pd.read_csv(wd / "results/smoke/stats.csv")
+    assert len(stats) == sum(len(p.variants) for p in spec.panels)
+
+    # the report renders from what the run left behind
+    snakemake(wd, "--report", str(wd / "report.html"), "--config", "scale=smoke", f"seeds={seeds}")
+    assert (wd / "report.html").stat().st_size > 10_000

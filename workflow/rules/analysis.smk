@@ -1,0 +1,69 @@
+# Statistics, claims report and compute-cost table.
+
+
+rule summarise_stats:
+    """Final success, IQM, bootstrap CI, AUC and seed spread per panel and variant."""
+    input:
+        lambda wc: [f"results/{wc.scale}/{f}.csv" for f in FIGURES],
+    output:
+        csv="results/{scale}/stats.csv",
+        md="results/{scale}/stats.md",
+        per_seed="results/{scale}/per_seed.csv",
+    log:
+        "results/{scale}/logs/stats.log",
+    params:
+        final_epochs=config["final_epochs"],
+        n_boot=config["bootstrap_samples"],
+        boot_seed=config["bootstrap_seed"],
+    threads: 1
+    resources:
+        runtime=10,
+        mem_mb=config["mem_mb_default"],
+    script:
+        "../scripts/stats.py"
+
+
+rule evaluate_claims:
+    """Each claim of SPEC section 5 with its numbers and a verdict at this scale."""
+    input:
+        spec="config/figures.yaml",
+        per_seed="results/{scale}/per_seed.csv",
+    output:
+        md="results/{scale}/claims.md",
+        html=report("results/{scale}/claims.html", caption="../report/claims.rst", category="Claims"),
+        tex="results/{scale}/claims_table.tex",
+    log:
+        "results/{scale}/logs/claims.log",
+    params:
+        n_seeds=len(SEEDS),
+        cfg={k: config[k] for k in ("final_epochs", "bootstrap_samples", "bootstrap_seed",
+                                     "min_effect", "equivalence_margin")},
+    threads: 1
+    resources:
+        runtime=10,
+        mem_mb=config["mem_mb_default"],
+    script:
+        "../scripts/claims.py"
+
+
+rule tabulate_cost:
+    """Core-hours per task x agent: measured here, estimated for every scale."""
+    input:
+        bench=lambda wc: ([b for b in bench_files(wc.scale) if Path(b).exists()]
+                          if config["allow_partial"] else bench_files(wc.scale)),
+        table=["config/cost_table.csv"] if COST_TABLE_PATH.exists() else [],
+    output:
+        csv="results/{scale}/cost.csv",
+        md="results/{scale}/cost.md",
+    log:
+        "results/{scale}/logs/cost.log",
+    params:
+        runs=[(r.task, r.agent, r.eta, r.tau, r.seed) for r in RUNS],
+        bench=lambda wc: bench_files(wc.scale),
+        threads=config["train_threads"],
+    threads: 1
+    resources:
+        runtime=10,
+        mem_mb=config["mem_mb_default"],
+    script:
+        "../scripts/cost.py"

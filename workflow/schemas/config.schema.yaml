@@ -1,0 +1,89 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: Settings of the A2 figure workflow (config/config.yaml)
+type: object
+additionalProperties: false
+properties:
+  scale:
+    description: training budget
+    type: string
+    enum: [paper, quick, smoke]
+    default: paper
+  seeds:
+    type: array
+    items: {type: integer, minimum: 0}
+    minItems: 1
+    uniqueItems: true
+    default: [11, 22, 33, 44, 55]
+  band:
+    type: string
+    enum: [minmax, bootstrap95]
+    default: minmax
+  smoothing_window:
+    type: integer
+    minimum: 1
+    default: 5
+  allow_partial:
+    type: boolean
+    default: false
+  ceiling:
+    type: boolean
+    default: true
+  ceiling_episodes:
+    type: object
+    additionalProperties: false
+    properties:
+      paper: {type: integer, minimum: 1}
+      quick: {type: integer, minimum: 1}
+      smoke: {type: integer, minimum: 1}
+    required: [paper, quick, smoke]
+    default: {paper: 200, quick: 30, smoke: 2}
+  ceiling_seed:
+    type: integer
+    minimum: 0
+    default: 0
+  render:
+    type: boolean
+    default: false
+  train_threads:
+    type: integer
+    minimum: 1
+    default: 1
+  mem_mb_train:
+    type: integer
+    minimum: 100
+    default: 4000
+  mem_mb_default:
+    type: integer
+    minimum: 100
+    default: 2000
+  runtime_safety:
+    type: number
+    minimum: 1
+    default: 1.5
+  default_runtime_min:
+    type: integer
+    minimum: 1
+    default: 1440
+  final_epochs:
+    type: integer
+    minimum: 1
+    default: 5
+  bootstrap_samples:
+    type: integer
+    minimum: 100
+    default: 10000
+  bootstrap_seed:
+    type: integer
+    minimum: 0
+    default: 0
+  min_effect:
+    type: number
+    minimum: 0
+    maximum: 1
+    default: 0.05
+  equivalence_margin:
+    type: number
+    exclusiveMinimum: 0
+    maximum: 1
+    default: 0.1
+required: [scale, seeds, band, smoothing_window, allow_partial]

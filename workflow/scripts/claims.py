@@ -1,0 +1,373 @@
+"""The claims report (rule claims): each claim of SPEC section 5, the numbers that test it,
+and a verdict at the scale that was run.
+
+Every claim becomes one or more checks. A check is a statistic of per-seed metrics
+(final success or AUC, see stats.py), e.g. "mean AUC of AD minus mean AUC of vanilla".
+Its 95 % CI comes from a percentile bootstrap that resamples the seeds of every
+(panel, variant) group independently. Verdict of a check:
+
+* directional check ("A beats B"): supports when the CI lies above 0 and the estimate is
+  at least ``min_effect``; contradicts when the CI lies below 0 and the estimate is at most
+  ``-min_effect``; otherwise cannot tell.
+* "changes little" check: supports when the whole CI lies below ``equivalence_margin``;
+  contradicts when the whole CI lies above it; otherwise cannot tell.
+* any check whose groups all stay below ``min_effect`` in both final success and AUC is
+  "cannot tell (nothing learned at this scale)": no learning means no evidence either way.
+
+Verdict of a claim: supports when at least half of its checks support and none
+contradicts; contradicts when at least half contradict and none supports; otherwise
+cannot tell.
+"""
+
+
+import html
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import figspec  # noqa: E402
+
+SUPPORTS, CONTRADICTS, UNCLEAR = "supports", "contradicts", "cannot tell"
+
+
+@dataclass
+class Check:
+    scope: str
+    statistic: str
+    kind: str  # "greater" or "small"
+    fn: Callable  # fn(get) -> value; get(panel_id, variant_id, metric, agg)
+    groups: list[tuple[str, str]]
+    estimate: float = math.nan
+    ci: tuple[float, float] = (math.nan, math.nan)
+    verdict: str = UNCLEAR
+    note: str = ""
+
+
+@dataclass
+class Claim:
+    id: str
+    text: str
+    test: str
+    checks: list[Check] = field(default_factory=list)
+    verdict: str = UNCLEAR
+
+
+class Data:
+    """Observed and bootstrapped group statistics from the per-seed table."""
+
+    def __init__(self, per_seed: pd.DataFrame, n_boot: int, seed: int):
+        self.df = per_seed
+        self.n_boot = n_boot
+        self.rng = np.random.default_rng(seed)
+        self._boot: dict = {}
+
+    def values(self, panel, variant, metric):
+        sel = self.df[(self.df["panel"] == panel) & (self.df["variant"] == variant)]
+        return sel[metric].to_numpy(dtype=float)
+
+    def has(self, panel, variant):
+        return len(self.values(panel, variant, "auc")) > 0
+
+    def observed(self, panel, variant, metric, agg="mean"):
+        x = self.values(panel, variant, metric)
+        return _agg(x[None, :], agg)[0]
+
+    def boot(self, panel, variant, metric, agg="mean"):
+        key = (panel, variant, metric, agg)
+        if key not in self._boot:
+            x = self.values(panel, variant, metric)
+            idx = self.rng.integers(0, len(x), size=(self.n_boot, len(x)))
+            self._boot[key] = _agg(x[idx], agg)
+        return self._boot[key]
+
+
+def _agg(x: np.ndarray, agg: str) -> np.ndarray:
+    if agg == "mean":
+        return x.mean(axis=1)
+    if x.shape[1] < 2:
+        return np.zeros(x.shape[0])
+    return x.std(axis=1, ddof=1)
+
+
+def by_name(panel: figspec.Panel, name: str) -> str:
+    return next(v.id for v in panel.variants if v.name == name)
+
+
+def build_claims(spec: figspec.FigureSpec) -> list[Claim]:
+    general = [p for p in spec.panels if p.study == "general"]
+    eta = [p for p in spec.panels if p.study == "eta"]
+    tau = [p for p in spec.panels if p.study == "tau"]
+
+    def diff(panel, a, b, metric):
+        return (lambda get: get(panel.id, a, metric) - get(panel.id, b, metric)), [(panel.id, a), (panel.id, b)]
+
+    claims = []
+    c = Claim("C1", "Abstract demonstrations make the agent learn faster than vanilla training.",
+              "per Fig. 4 panel: mean AUC of AD minus mean AUC of vanilla")
+    for p in general:
+        fn, g = diff(p, by_name(p, "AD"), by_name(p, "vanilla"), "auc")
+        c.checks.append(Check(f"{p.id} {p.title}", "AUC(AD) - AUC(vanilla)", "greater", fn, g))
+    claims.append(c)
+
+    c = Claim("C2", "Abstract demonstrations reach a higher final success rate than vanilla training.",
+              "per Fig. 4 panel: mean final success of AD minus that of vanilla")
+    for p in general:
+        fn, g = diff(p, by_name(p, "AD"), by_name(p, "vanilla"), "final")
+        c.checks.append(Check(f"{p.id} {p.title}", "final(AD) - final(vanilla)", "greater", fn, g))
+    claims.append(c)
+
+    def gain(p):
+        ad, va = by_name(p, "AD"), by_name(p, "vanilla")
+        return lambda get: get(p.id, ad, "auc") - get(p.id, va, "auc")
+
+    grid = [p for p in general if p.kind == "grid"]
+    robot = [p for p in general if p.kind == "robot"]
+    c = Claim("C3", "The benefit of abstract demonstrations is clearer on the robot tasks than on the grid worlds.",
+              "mean AD-minus-vanilla AUC gain over the robot panels minus that over the grid panels")
+    if grid and robot:
+        fn = (lambda get: sum(gain(p)(get) for p in robot) / len(robot)
+              - sum(gain(p)(get) for p in grid) / len(grid))
+        groups = [(p.id, by_name(p, n)) for p in grid + robot for n in ("AD", "vanilla")]
+        c.checks.append(Check("Fig. 4 robot vs grid panels", "gain(robot) - gain(grid)", "greater", fn, groups))
+    claims.append(c)
+
+    c = Claim("C4", "The harder the robot task, the larger the gap between AD and vanilla.",
+              "per agent: AUC gain on its hardest robot panel minus that on its easiest (declared order)")
+    for agent in sorted({p.agent for p in robot}):
+        ps = [p for p in robot if p.agent == agent]
+        if len(ps) < 2:
+            continue
+        easy, hard = ps[0], ps[-1]
+        fn = (lambda get, e=easy, h=hard: gain(h)(get) - gain(e)(get))
+        groups = [(p.id, by_name(p, n)) for p in (easy, hard) for n in ("AD", "vanilla")]
+        c.checks.append(Check(f"{agent.upper()}: {hard.id} vs {easy.id}",
+                              f"gain({spec.tasks[hard.task]['title']}) - gain({spec.tasks[easy.task]['title']})",
+                              "greater", fn, groups))
+    claims.append(c)
+
+    def etas(p, values):
+        return [v.id for v in p.variants if any(abs(v.eta - x) < 1e-9 for x in values)]
+
+    c = Claim("C5", "Demonstrating 50 % or 75 % of the episodes works best.",
+              "per Fig. 3 a-c panel: best AUC among eta 0.5 / 0.75 minus best among the other eta values")
+    for p in eta:
+        best, rest = etas(p, [0.5, 0.75]), [v.id for v in p.variants if v.id not in etas(p, [0.5, 0.75])]
+        fn = (lambda get, p=p, best=best, rest=rest: np.maximum.reduce([get(p.id, v, "auc") for v in best])
+              - np.maximum.reduce([get(p.id, v, "auc") for v in rest]))
+        c.checks.append(Check(f"{p.id} {p.title}", "max AUC(eta 0.5, 0.75) - max AUC(others)", "greater", fn,
+                              [(p.id, v) for v in best + rest]))
+    claims.append(c)
+
+    c = Claim("C6", "Demonstrating every episode (eta = 1) hurts compared with 50-75 %.",
+              "per Fig. 3 a-c panel: best AUC among eta 0.5 / 0.75 minus AUC at eta 1.0")
+    for p in eta:
+        best, full = etas(p, [0.5, 0.75]), etas(p, [1.0])
+        if not full:
+            continue
+        fn = (lambda get, p=p, best=best, full=full[0]: np.maximum.reduce([get(p.id, v, "auc") for v in best])
+              - get(p.id, full, "auc"))
+        c.checks.append(Check(f"{p.id} {p.title}", "max AUC(eta 0.5, 0.75) - AUC(eta 1)", "greater", fn,
+                              [(p.id, v) for v in best + full]))
+    claims.append(c)
+
+    c = Claim("C7", "The adaptive-exploration rate tau_S changes little.",
+              "per Fig. 3 d-f panel: range (max - min) of mean AUC over the tau_S values, "
+              "compared with the equivalence margin")
+    for p in tau:
+        ids = [v.id for v in p.variants]
+        fn = (lambda get, p=p, ids=ids: np.maximum.reduce([get(p.id, v, "auc") for v in ids])
+              - np.minimum.reduce([get(p.id, v, "auc") for v in ids]))
+        c.checks.append(Check(f"{p.id} {p.title}", "range of AUC over tau_S", "small", fn,
+                              [(p.id, v) for v in ids]))
+    claims.append(c)
+
+    c = Claim("C8", "A small tau_S may slow learning on the grid world.",
+              "per grid panel of Fig. 3 d-f: mean AUC of the other tau_S values minus AUC at the smallest tau_S")
+    for p in [p for p in tau if p.kind == "grid"]:
+        vs = sorted(p.variants, key=lambda v: v.tau)
+        small, others = vs[0].id, [v.id for v in vs[1:]]
+        fn = (lambda get, p=p, small=small, others=others:
+              sum(get(p.id, v, "auc") for v in others) / len(others) - get(p.id, small, "auc"))
+        c.checks.append(Check(f"{p.id} {p.title}", f"mean AUC(other tau_S) - AUC(tau_S {vs[0].tau:g})",
+                              "greater", fn, [(p.id, v.id) for v in vs]))
+    claims.append(c)
+
+    c = Claim("C9", "Adaptive exploration adds little final success on top of abstract demonstrations.",
+              "per Fig. 4 panel: |final(ADAE) - final(AD)|, compared with the equivalence margin")
+    for p in general:
+        ad, adae = by_name(p, "AD"), by_name(p, "ADAE")
+        fn = (lambda get, p=p, ad=ad, adae=adae: np.abs(get(p.id, adae, "final") - get(p.id, ad, "final")))
+        c.checks.append(Check(f"{p.id} {p.title}", "|final(ADAE) - final(AD)|", "small", fn,
+                              [(p.id, ad), (p.id, adae)]))
+    claims.append(c)
+
+    c = Claim("C10", "Adaptive exploration makes learning more stable: less spread across seeds.",
+              "per Fig. 4 panel: std across seeds of the per-seed AUC, AD minus ADAE")
+    for p in general:
+        ad, adae = by_name(p, "AD"), by_name(p, "ADAE")
+        fn = (lambda get, p=p, ad=ad, adae=adae: get(p.id, ad, "auc", "std") - get(p.id, adae, "auc", "std"))
+        c.checks.append(Check(f"{p.id} {p.title}", "std AUC(AD) - std AUC(ADAE)", "greater", fn,
+                              [(p.id, ad), (p.id, adae)]))
+    claims.append(c)
+    return claims
+
+
+def evaluate(claims: list[Claim], data: Data, min_effect: float, margin: float) -> None:
+    for claim in claims:
+        for ch in claim.checks:
+            absent = [f"{pa}/{va}" for pa, va in ch.groups if not data.has(pa, va)]
+            if absent:
+                ch.verdict, ch.note = UNCLEAR, "no runs for " + ", ".join(absent)
+                continue
+            ch.estimate = float(ch.fn(lambda pa, va, m, agg="mean": data.observed(pa, va, m, agg)))
+            boot = np.asarray(ch.fn(lambda pa, va, m, agg="mean": data.boot(pa, va, m, agg)), dtype=float)
+            lo, hi = np.percentile(boot, [2.5, 97.5])
+            ch.ci = (float(lo), float(hi))
+            learned = max(max(data.observed(pa, va, "final"), data.observed(pa, va, "auc"))
+                          for pa, va in ch.groups)
+            n = min(len(data.values(pa, va, "auc")) for pa, va in ch.groups)
+            if learned < min_effect:
+                ch.verdict, ch.note = UNCLEAR, "nothing learned at this scale"
+            elif ch.kind == "greater":
+                if lo > 0 and ch.estimate >= min_effect:
+                    ch.verdict = SUPPORTS
+                elif hi < 0 and ch.estimate <= -min_effect:
+                    ch.verdict = CONTRADICTS
+                else:
+                    ch.verdict = UNCLEAR
+                    ch.note = "CI includes 0" if lo <= 0 <= hi else f"effect below {min_effect:g}"
+            else:
+                if hi < margin:
+                    ch.verdict = SUPPORTS
+                elif lo > margin:
+                    ch.verdict = CONTRADICTS
+                else:
+                    ch.verdict, ch.note = UNCLEAR, f"CI straddles the margin {margin:g}"
+            if n < 2 and ch.verdict != UNCLEAR:
+                ch.verdict, ch.note = UNCLEAR, "one seed: no spread to judge by"
+        claim.verdict = claim_verdict([ch.verdict for ch in claim.checks])
+
+
+def claim_verdict(verdicts: list[str]) -> str:
+    if not verdicts:
+        return UNCLEAR
+    s, c = verdicts.count(SUPPORTS), verdicts.count(CONTRADICTS)
+    half = math.ceil(len(verdicts) / 2)
+    if s >= half and c == 0:
+        return SUPPORTS
+    if c >= half and s == 0:
+        return CONTRADICTS
+    return UNCLEAR
+
+
+def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str:
+    out = [f"# Claims of the paper, checked at the `{scale}` scale", "",
+           f"Seeds per curve: {n_seeds}. Metrics per seed: *final* = mean test success over the last "
+           f"{cfg['final_epochs']} epochs; *AUC* = normalised area under the success curve (0-1). "
+           f"95 % CIs: percentile bootstrap over seeds ({cfg['bootstrap_samples']} resamples).", "",
+           "Verdict rules. A directional check supports the claim when its whole CI is above 0 and "
+           f"the estimate is at least {cfg['min_effect']:g}, contradicts it when the whole CI is below 0 "
+           f"and the estimate at most -{cfg['min_effect']:g}, and cannot tell otherwise. A 'changes "
+           f"little' check supports when its whole CI is below {cfg['equivalence_margin']:g}, contradicts "
+           f"when its whole CI is above it. Checks where no compared curve reaches {cfg['min_effect']:g} "
+           "cannot tell (nothing learned). A claim is supported when at least half of its checks support "
+           "and none contradicts, contradicted in the mirror case, and undecided otherwise.", "",
+           "Small scales (smoke, quick) train far less than the paper; their verdicts say what this "
+           "budget shows, not whether the paper is right.", "",
+           "## Summary", "", "| claim | statement | verdict | checks (supports / contradicts / cannot tell) |",
+           "|---|---|---|---|"]
+    for c in claims:
+        v = [ch.verdict for ch in c.checks]
+        out.append(f"| {c.id} | {c.text} | **{c.verdict}** | {v.count(SUPPORTS)} / {v.count(CONTRADICTS)} / "
+                   f"{v.count(UNCLEAR)} |")
+    for c in claims:
+        out += ["", f"## {c.id}: {c.text}", "", f"Tested by: {c.test}. Verdict: **{c.verdict}**.", "",
+                "| scope | statistic | estimate | 95% CI | verdict | note |", "|---|---|---|---|---|---|"]
+        if not c.checks:
+            out.append("| - | the figure declaration has no panels for this claim | - | - | cannot tell | |")
+        for ch in c.checks:
+            est = "-" if math.isnan(ch.estimate) else f"{ch.estimate:+.3f}"
+            ci = "-" if math.isnan(ch.ci[0]) else f"[{ch.ci[0]:+.3f}, {ch.ci[1]:+.3f}]"
+            out.append(f"| {ch.scope} | {ch.statistic} | {est} | {ci} | {ch.verdict} | {ch.note} |")
+    return "\n".join(out) + "\n"
+
+
+def to_latex(claims: list[Claim]) -> str:
+    """The claims summary as a complete LaTeX tabular for the results sheet."""
+    def tex(s):
+        for a, b in [("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#")]:
+            s = s.replace(a, b)
+        return s
+
+    rows = []
+    for c in claims:
+        v = [ch.verdict for ch in c.checks]
+        rows.append(f"{c.id} & {tex(c.text)} & {c.verdict} & {v.count(SUPPORTS)}/{v.count(CONTRADICTS)}/"
+                    f"{v.count(UNCLEAR)} \\\\")
+    head = ("\\begin{tabular}{l>{\\raggedright\\arraybackslash}p{0.58\\textwidth}ll}\n\\toprule\n"
+            "claim & statement (our wording) & verdict & checks s/c/?\\\\\n\\midrule\n")
+    return head + "\n".join(rows) + "\n\\bottomrule\n\\end{tabular}\n"
+
+
+def markdown_to_html(md: str, title: str) -> str:
+    """Enough Markdown for the claims report: headings, paragraphs, tables, bold, code."""
+    import re
+
+    def inline(s):
+        s = html.escape(s)
+        s = re.sub(r"\*\*(.+?)\*\*", r"<b>\1</b>", s)
+        s = re.sub(r"\*(.+?)\*", r"<i>\1</i>", s)
+        return re.sub(r"`(.+?)`", r"<code>\1</code>", s)
+
+    body, table = [], []
+
+    def flush():
+        if table:
+            rows = [r for r in table if not re.fullmatch(r"\|(-+\|)+", r.replace(" ", ""))]
+            cells = [[x.strip() for x in r.strip("|").split("|")] for r in rows]
+            body.append("<table><tr>" + "".join(f"<th>{inline(c)}</th>" for c in cells[0]) + "</tr>"
+                        + "".join("<tr>" + "".join(f"<td>{inline(c)}</td>" for c in r) + "</tr>"
+                                  for r in cells[1:]) + "</table>")
+            table.clear()
+
+    for line in md.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        flush()
+        if line.startswith("#"):
+            level = len(line) - len(line.lstrip("#"))
+            body.append(f"<h{level}>{inline(line.lstrip('#').strip())}</h{level}>")
+        elif line.strip():
+            body.append(f"<p>{inline(line)}</p>")
+    flush()
+    style = ("body{font-family:sans-serif;max-width:70em;margin:auto}table{border-collapse:collapse}"
+             "td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}")
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+            f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
+
+
+def _main(smk) -> None:
+    spec = figspec.load(smk.input.spec)
+    per_seed = pd.read_csv(smk.input.per_seed)
+    cfg = dict(smk.params.cfg)
+    data = Data(per_seed, int(cfg["bootstrap_samples"]), int(cfg["bootstrap_seed"]))
+    claims = build_claims(spec)
+    evaluate(claims, data, float(cfg["min_effect"]), float(cfg["equivalence_margin"]))
+    md = to_markdown(claims, smk.wildcards.scale, int(smk.params.n_seeds), cfg)
+    Path(smk.output.md).write_text(md)
+    Path(smk.output.tex).write_text(to_latex(claims))
+    Path(smk.output.html).write_text(markdown_to_html(md, f"A2 claims ({smk.wildcards.scale})"))
+    with open(smk.log[0], "w") as log:
+        for c in claims:
+            print(f"{c.id}: {c.verdict}", file=log)
+
+
+if "snakemake" in globals():
+    _main(snakemake)  # noqa: F821

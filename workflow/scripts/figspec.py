@@ -1,0 +1,176 @@
+"""Read config/figures.yaml and derive everything the workflow needs from it.
+
+This module is imported by the Snakefile (to build the run grid and the
+targets), by the workflow scripts (aggregation, plots, statistics) and by the
+tests, so that the figure declaration is interpreted in exactly one place.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+import yaml
+
+SCALES = ("paper", "quick", "smoke")
+
+
+def num(x: float | None) -> str:
+    """Canonical text of an eta / tau value as it appears in paths and on the command line."""
+    return "none" if x is None else f"{float(x):g}"
+
+
+@dataclass(frozen=True)
+class Variant:
+    id: str
+    eta: float
+    tau: float | None
+    name: str
+    label: str
+    color: str
+
+    @property
+    def key(self) -> str:
+        """Identity of the training setting: two variants with the same key share runs."""
+        return f"eta{num(self.eta)}-tau{num(self.tau)}"
+
+
+@dataclass(frozen=True)
+class Panel:
+    figure: str
+    letter: str
+    task: str
+    agent: str
+    study: str
+    variants: tuple[Variant, ...]
+    title: str
+    kind: str
+
+    @property
+    def id(self) -> str:
+        return f"{self.figure}{self.letter}"
+
+
+@dataclass(frozen=True, order=True)
+class Run:
+    """One training run; the unit Snakemake schedules."""
+
+    task: str
+    agent: str
+    eta: str
+    tau: str
+    seed: int
+
+    def dir(self, scale: str) -> str:
+        return f"results/{scale}/runs/{self.task}-{self.agent}/eta{self.eta}-tau{self.tau}/seed{self.seed}"
+
+    def progress(self, scale: str) -> str:
+        return f"{self.dir(scale)}/progress.csv"
+
+    def stem(self) -> str:
+        return f"{self.task}-{self.agent}-eta{self.eta}-tau{self.tau}-seed{self.seed}"
+
+
+@dataclass
+class FigureSpec:
+    variants: dict[str, Variant]
+    tasks: dict[str, dict]
+    figures: dict[str, dict]
+    panels: list[Panel]
+
+    # -- derived views ---------------------------------------------------
+    def figure_ids(self) -> list[str]:
+        return list(self.figures)
+
+    def panel(self, panel_id: str) -> Panel:
+        for p in self.panels:
+            if p.id == panel_id:
+                return p
+        raise KeyError(f"unknown panel {panel_id!r}; known: {', '.join(p.id for p in self.panels)}")
+
+    def panels_of(self, figure: str) -> list[Panel]:
+        return [p for p in self.panels if p.figure == figure]
+
+    def tasks_of(self, figure: str) -> list[str]:
+        return sorted({p.task for p in self.panels_of(figure)})
+
+    def panel_runs(self, panel: Panel, seeds: Iterable[int]) -> list[Run]:
+        return [Run(panel.task, panel.agent, num(v.eta), num(v.tau), int(s))
+                for v in panel.variants for s in seeds]
+
+    def runs(self, seeds: Iterable[int], panels: Iterable[Panel] | None = None) -> list[Run]:
+        """The deduplicated run grid: runs shared between panels appear once."""
+        seeds = list(seeds)
+        out: set[Run] = set()
+        for p in (self.panels if panels is None else panels):
+            out.update(self.panel_runs(p, seeds))
+        return sorted(out)
+
+
+def load(path: str | Path) -> FigureSpec:
+    raw = yaml.safe_load(Path(path).read_text())
+    variants = {}
+    for vid, v in raw["variants"].items():
+        tau = v.get("tau")
+        variants[vid] = Variant(vid, float(v["eta"]), None if tau is None else float(tau),
+                                v["name"], v["label"], v["color"])
+    keys = [v.key for v in variants.values()]
+    dup = {k for k in keys if keys.count(k) > 1}
+    if dup:
+        raise ValueError(f"{path}: two variants declare the same (eta, tau) setting: {sorted(dup)}")
+    tasks = raw["tasks"]
+    panels = []
+    for fig, f in raw["figures"].items():
+        for letter, p in f["panels"].items():
+            unknown = [v for v in p["variants"] if v not in variants]
+            if unknown:
+                raise ValueError(f"{path}: panel {fig}{letter} names unknown variants {unknown}")
+            if p["task"] not in tasks:
+                raise ValueError(f"{path}: panel {fig}{letter} names unknown task {p['task']!r}")
+            t = tasks[p["task"]]
+            panels.append(Panel(fig, letter, p["task"], p["agent"], p["study"],
+                                tuple(variants[v] for v in p["variants"]),
+                                f"{t['title']}-{p['agent'].upper()}", t["kind"]))
+    return FigureSpec(variants, tasks, raw["figures"], panels)
+
+
+# -- compute-cost table (config/cost_table.csv, written by the benchmark) ----
+
+def read_cost_table(path: str | Path) -> dict[tuple[str, str, str], dict[str, float]]:
+    """(task, agent, scale) -> {epochs, seconds_per_epoch, seconds_per_run}; {} if absent."""
+    path = Path(path)
+    if not path.exists():
+        return {}
+    table = {}
+    with path.open(newline="") as fh:
+        for row in csv.DictReader(fh):
+            try:
+                table[(row["task"], row["agent"], row["scale"])] = {
+                    k: float(row[k]) for k in ("epochs", "seconds_per_epoch", "seconds_per_run")
+                    if row.get(k) not in (None, "")}
+            except (KeyError, ValueError):
+                continue
+    return table
+
+
+def estimate_core_hours(runs: Iterable[Run], scale: str, table: dict, threads: int = 1):
+    """(core_hours or None, list of (task, agent) pairs the table lacks)."""
+    total, missing = 0.0, set()
+    for r in runs:
+        row = table.get((r.task, r.agent, scale))
+        if row is None or "seconds_per_run" not in row:
+            missing.add((r.task, r.agent))
+            continue
+        total += row["seconds_per_run"] * threads / 3600.0
+    return (None if missing else total), sorted(missing)
+
+
+def runtime_minutes(task: str, agent: str, scale: str, table: dict, safety: float,
+                    default: int) -> int:
+    row = table.get((task, agent, scale))
+    if row is None or "seconds_per_run" not in row:
+        return int(default)
+    return max(5, int(math.ceil(row["seconds_per_run"] * safety / 60.0)) + 5)
