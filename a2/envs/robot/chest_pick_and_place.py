@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from a2.envs.robot.base import (BLOCK_SIZE, HALF, MAX_WIDTH, RobotGoalEnv, ScriptedSolver, box_link,
-                                load_urdf_text)
+                                load_urdf_text, sliding_chest_urdf)
 
 CHEST_XY = (0.0, 0.12)
 INNER, HEIGHT, WALL = 0.12, 0.06, 0.01
@@ -54,23 +54,8 @@ def chest_lid_urdf() -> str:
         box_link("lid", (LID_SIZE, LID_SIZE, LID_T), (0, 0, HEIGHT + LID_T / 2 + 0.0005), lid),
         box_link("knob", KNOB, (0, -LID_SIZE / 2 + KNOB[1] / 2, KNOB_Z + 0.0005), knob),
     ])
-    return f"""<?xml version="1.0"?>
-<robot name="lid_chest">
-  <link name="body">
-    <inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
-    {base}
-  </link>
-  <link name="lid">
-    <inertial><origin xyz="0 0 {HEIGHT + LID_T / 2:.4f}"/><mass value="0.2"/>
-      <inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0003" iyz="0" izz="0.0006"/></inertial>
-    {lid_link}
-  </link>
-  <joint name="lid_slide" type="prismatic">
-    <parent link="body"/><child link="lid"/><origin xyz="0 0 0"/><axis xyz="0 1 0"/>
-    <limit lower="0" upper="{LID_OPEN}" effort="100" velocity="5"/>
-  </joint>
-</robot>
-"""
+    return sliding_chest_urdf("lid_chest", base, "lid", lid_link, (0.0, 0.0, HEIGHT + LID_T / 2),
+                              ("0.0003", "0.0003", "0.0006"), "lid_slide", LID_OPEN)
 
 
 class ChestPickAndPlaceEnv(RobotGoalEnv):

@@ -22,7 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from a2.envs.robot.base import HALF, RobotGoalEnv, ScriptedSolver, box_link, load_urdf_text
+from a2.envs.robot.base import (HALF, RobotGoalEnv, ScriptedSolver, box_link, load_urdf_text,
+                                sliding_chest_urdf)
 
 # chest geometry (metres); the chest frame origin is the middle of its opening on the table
 CHEST_X = 0.06
@@ -57,23 +58,8 @@ def chest_push_urdf() -> str:
         box_link("door", (DOOR_T, INNER_W + 2 * WALL, dz), (-DOOR_T / 2 - 0.001, 0, 0.001 + dz / 2), door),
         box_link("knob", KNOB, (-DOOR_T - 0.001 - KNOB[0] / 2, KNOB_Y, KNOB_Z), knob),
     ])
-    return f"""<?xml version="1.0"?>
-<robot name="push_chest">
-  <link name="body">
-    <inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
-    {base}
-  </link>
-  <link name="door">
-    <inertial><origin xyz="{-DOOR_T / 2:.4f} 0 {HEIGHT / 2:.4f}"/><mass value="0.2"/>
-      <inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.00005" iyz="0" izz="0.0003"/></inertial>
-    {door_link}
-  </link>
-  <joint name="door_slide" type="prismatic">
-    <parent link="body"/><child link="door"/><origin xyz="0 0 0"/><axis xyz="0 1 0"/>
-    <limit lower="0" upper="{DOOR_OPEN}" effort="100" velocity="5"/>
-  </joint>
-</robot>
-"""
+    return sliding_chest_urdf("push_chest", base, "door", door_link, (-DOOR_T / 2, 0.0, HEIGHT / 2),
+                              ("0.0003", "0.00005", "0.0003"), "door_slide", DOOR_OPEN)
 
 
 class ChestPushEnv(RobotGoalEnv):
