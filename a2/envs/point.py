@@ -44,6 +44,18 @@ class _TwoSubgoalEnv(GoalEnvMixin, gym.Env):
         self.goal_index = self.check_goal_index(i)
         return self._obs()
 
+    def _setup(self, max_episode_steps: int, distance_threshold: float, action_space: spaces.Space) -> None:
+        """State shared by both toy envs (called from their constructors)."""
+        self.max_episode_steps = int(max_episode_steps)
+        self.distance_threshold = float(distance_threshold)
+        self.action_space = action_space
+        self.observation_space = self._space()
+        self.goal_index = 1
+        self._pos = np.zeros(2)
+        self._way = np.zeros(2)
+        self._goal = np.zeros(2)
+        self._t = 0
+
     def _space(self) -> spaces.Dict:
         box = spaces.Box(-np.inf, np.inf, (2,), np.float32)
         return spaces.Dict({"observation": box, "achieved_goal": box, "desired_goal": box})
@@ -53,15 +65,7 @@ class PointReachEnv(_TwoSubgoalEnv):
     """Continuous 2-D point reaching: waypoint (subgoal 0) then target (final)."""
 
     def __init__(self, max_episode_steps: int = 20, distance_threshold: float = 0.1) -> None:
-        self.max_episode_steps = int(max_episode_steps)
-        self.distance_threshold = float(distance_threshold)
-        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.observation_space = self._space()
-        self.goal_index = 1
-        self._pos = np.zeros(2)
-        self._way = np.zeros(2)
-        self._goal = np.zeros(2)
-        self._t = 0
+        self._setup(max_episode_steps, distance_threshold, spaces.Box(-1.0, 1.0, (2,), np.float32))
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -87,16 +91,8 @@ class PointGridEnv(_TwoSubgoalEnv):
 
     def __init__(self, size: int = 5, max_episode_steps: int = 12) -> None:
         self.size = int(size)
-        self.max_episode_steps = int(max_episode_steps)
-        self.distance_threshold = 1e-4
-        self.action_space = spaces.Discrete(4)
-        self.observation_space = self._space()
-        self.goal_index = 1
+        self._setup(max_episode_steps, 1e-4, spaces.Discrete(4))
         self._cell = np.zeros(2, dtype=np.int64)
-        self._pos = np.zeros(2)
-        self._way = np.zeros(2)
-        self._goal = np.zeros(2)
-        self._t = 0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
