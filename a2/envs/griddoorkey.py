@@ -3,7 +3,9 @@
 Layout of an ``N x N`` grid (``N`` counts the outer walls, any ``N >= 5``): a vertical
 wall at ``x = N // 2`` splits it into two rooms and holds a locked door at a random
 ``y``. The agent (random cell and heading) and the key start in the left room, the
-green goal lies in the right room. Everything is drawn again at every reset.
+green goal lies in the right room, drawn as the 2021 release drew it: ``x`` in
+``[N // 2 + 1, N - 3]`` and ``y`` in ``[2, N - 3]``, i.e. never in the right room's last
+column nor in its top or bottom row. Everything is drawn again at every reset.
 
 Three actions (minigrid's first three): 0 turn left, 1 turn right, 2 forward.
 Forward onto the key picks it up and moves the agent into the key's cell; forward
@@ -133,9 +135,10 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
         left_cells = left_w * rows
         # One call for all draws: door row, agent cell, key cell (distinct from the
         # agent's), heading and goal cell.
+        goal_w, goal_h = max(right_w - 1, 1), max(rows - 2, 1)  # the release's goal box
         door_y, a, k, heading, goal = (
             int(v)
-            for v in self.np_random.integers(0, (rows, left_cells, left_cells - 1, 4, right_w * rows))
+            for v in self.np_random.integers(0, (rows, left_cells, left_cells - 1, 4, goal_w * goal_h))
         )
         if k >= a:
             k += 1
@@ -144,7 +147,7 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
             heading,
             (1 + k % left_w, 1 + k // left_w),
             1 + door_y,
-            (wx + 1 + goal % right_w, 1 + goal // right_w),
+            (wx + 1 + goal % goal_w, (2 if rows > 2 else 1) + goal // goal_w),
         )
 
     def place(

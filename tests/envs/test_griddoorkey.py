@@ -39,6 +39,8 @@ def test_layout_rooms_and_rerandomisation(size):
         assert (ax, ay) != (kx, ky)
         assert dx == wx and 1 <= dy <= size - 2
         assert wx < gx <= size - 2 and 1 <= gy <= size - 2
+        if size >= 7:  # the release's goal box: x in [N//2+1, N-3], y in [2, N-3]
+            assert wx + 1 <= gx <= size - 3 and 2 <= gy <= size - 3
         assert 0 <= env.agent_dir <= 3
         # minigrid's grid matches: splitting wall with the door, key and goal objects
         for y in range(size):
@@ -48,7 +50,19 @@ def test_layout_rooms_and_rerandomisation(size):
         assert env.grid.get(gx, gy).type == "goal"
         assert env.grid.get(dx, dy).is_locked
         layouts.add((env.agent_pos, env.agent_dir, env.key_pos, env.door_pos, env.goal_pos))
-    assert len(layouts) > 40  # drawn again at every reset
+    assert len(layouts) > (40 if size >= 7 else 25)  # drawn again at every reset
+
+
+@pytest.mark.parametrize("size", (15, 25))
+def test_goal_box_is_covered_exactly(size):
+    # every cell of the release's goal box occurs, and no other cell does
+    env = GridDoorKeyEnv(size=size)
+    seen = set()
+    for seed in range(4000):
+        env.reset(seed=seed)
+        seen.add(env.goal_pos)
+    box = {(x, y) for x in range(size // 2 + 1, size - 2) for y in range(2, size - 2)}
+    assert seen == box
 
 
 def test_too_small_raises():
