@@ -87,7 +87,6 @@ class ReplayBuffer:
         self.data = {k: np.zeros((self.capacity, *s), d) for k, (s, d) in self.shapes.items()}
         self.ptr = 0
         self.size = 0
-        self.total_added = 0
 
     def __len__(self) -> int:
         return self.size
@@ -104,7 +103,6 @@ class ReplayBuffer:
             self.data[k][idx] = batch[k]
         self.ptr = int((self.ptr + n) % self.capacity)
         self.size = int(min(self.size + n, self.capacity))
-        self.total_added += n
 
     def store_segment(self, seg: dict[str, np.ndarray], reward_fn: RewardFn, k: int,
                       rng: np.random.Generator) -> int:
@@ -114,21 +112,26 @@ class ReplayBuffer:
         return len(batch["reward"])
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+        out = {k: np.empty((batch_size, *s), d) for k, (s, d) in self.shapes.items()}
+        self.sample_into(out, batch_size, rng)
+        return out
+
+    def sample_into(self, out: dict[str, np.ndarray], batch_size: int, rng: np.random.Generator) -> None:
+        """Draw ``batch_size`` indices uniformly from the filled part into the arrays ``out``."""
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = rng.integers(0, self.size, size=batch_size)
-        return {k: self.data[k][idx] for k in self.KEYS}
+        for k in self.KEYS:
+            np.take(self.data[k], idx, axis=0, out=out[k])
 
     def state_dict(self) -> dict[str, Any]:
         """Only the filled part is saved (ring order kept, ptr/size restore it)."""
-        return {"ptr": self.ptr, "size": self.size, "total_added": self.total_added,
-                "capacity": self.capacity,
+        return {"ptr": self.ptr, "size": self.size, "capacity": self.capacity,
                 "data": {k: v[: self.size].copy() for k, v in self.data.items()}}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         if int(state["capacity"]) != self.capacity:
             raise ValueError("replay buffer capacity differs from the checkpoint")
         self.ptr, self.size = int(state["ptr"]), int(state["size"])
-        self.total_added = int(state["total_added"])
         for k, v in state["data"].items():
             self.data[k][: self.size] = np.asarray(v)

@@ -20,12 +20,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def abstract_demonstration(n_subgoals: int, upto: int | None = None) -> list[int]:
-    """The ordered subgoal list [0, 1, ..., upto] (default: all subgoals)."""
-    last = n_subgoals - 1 if upto is None else int(upto)
-    return list(range(last + 1))
-
-
 def demo_segments(n_steps: int, switches: list[tuple[int, int]], last_label: int) -> list[tuple[int, int]]:
     """Segments of an episode of ``n_steps`` transitions as ``(end, label)`` pairs.
 

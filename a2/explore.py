@@ -8,6 +8,7 @@ demonstration acts on the final goal, i.e. the last entry.
 from __future__ import annotations
 
 import math
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -39,20 +40,24 @@ def eq4_polyak_success(S_prev: np.ndarray, S_new: np.ndarray, tau: float) -> np.
     return (1.0 - tau) * np.asarray(S_prev, dtype=np.float64) + tau * np.asarray(S_new, dtype=np.float64)
 
 
+ExplorationFn = Callable[[Optional[np.ndarray], int, int], dict]
+"""``(S or None, env_steps, n_subgoals) -> {name: per-subgoal vector}``: the agent's rule
+(``Agent.exploration``, which applies Eq. 1, 2 or 3)."""
+
+
 class AdaptiveExploration:
-    """Per-subgoal exploration parameters of one agent, with or without AE.
+    """Per-subgoal success rates S of one run and the exploration parameters they select.
 
     ``tau=None`` switches AE off: the parameters are the agent's fixed / decaying
     defaults for every subgoal and ``S`` is never updated (reported as NaN).
     """
 
-    def __init__(self, agent: str, n_subgoals: int, tau: float | None, agent_cfg) -> None:
+    def __init__(self, n_subgoals: int, tau: float | None, exploration: ExplorationFn) -> None:
         if tau is not None and not 0.0 < tau <= 1.0:
             raise ValueError(f"tau must be in (0, 1], got {tau}")
-        self.agent = agent
         self.n = int(n_subgoals)
         self.tau = tau
-        self.cfg = agent_cfg
+        self.exploration = exploration
         self.S = np.zeros(self.n, dtype=np.float64)
 
     @property
@@ -68,24 +73,8 @@ class AdaptiveExploration:
         return self.S.copy() if self.enabled else np.full(self.n, np.nan)
 
     def params(self, env_steps: int) -> dict[str, np.ndarray]:
-        """Every exploration parameter as a per-subgoal vector (keys: eps, sigma, std_scale)."""
-        c = self.cfg
-        if self.agent == "dqn":
-            if self.enabled:
-                eps = eq1_dqn_epsilon(self.S, c.eps_start, c.eps_end)
-            else:
-                eps = np.full(self.n, dqn_epsilon_decay(env_steps, c.eps_start, c.eps_end, c.eps_decay_steps))
-            return {"eps": eps}
-        if self.agent == "ddpg":
-            if self.enabled:
-                eps, sigma = eq2_ddpg_eps_sigma(self.S, c.eps0, c.sigma0)
-            else:
-                eps, sigma = np.full(self.n, c.eps0), np.full(self.n, c.sigma0)
-            return {"eps": eps, "sigma": sigma}
-        if self.agent == "sac":
-            scale = eq3_sac_std_scale(self.S) if self.enabled else np.ones(self.n)
-            return {"std_scale": scale}
-        raise ValueError(f"unknown agent {self.agent!r}")
+        """Every exploration parameter as a per-subgoal vector (the agent names them)."""
+        return self.exploration(self.S if self.enabled else None, env_steps, self.n)
 
     def for_subgoal(self, i: int, env_steps: int) -> dict[str, float]:
         """The parameters the active subgoal ``i`` selects."""

@@ -1,32 +1,56 @@
-"""The one off-policy goal-conditioned training loop shared by every agent and task.
+"""The one off-policy goal-conditioned training loop, for a batch of R runs in lockstep.
 
-epochs x cycles x episodes; after EVERY training episode its segments are HER-stored,
-the normalisers updated and ``grad_steps_per_episode`` gradient steps done. The last
-``int(eta * J)`` episodes of each cycle are demonstrated (``a2.demo``). After every epoch:
-K test episodes on the final goal without demonstrations (``test_success``) and, for
-every subgoal i, K episodes guided by ``[0..i]`` (``demo_success_i``, success = subgoal i
-achieved at the last step); the latter feed adaptive exploration (Eq. 4).
+A *run* is one seed of one variant (eta, tau_S): its own env, replay buffer, HER
+sampling, input normaliser, adaptive-exploration state, demonstration schedule and
+random streams. A batch trains R runs of one task and agent together; a solo run is
+the batch of one. Only the networks are shared objects: they are stacked (``a2.nets``),
+so each gradient step is one batched computation for all runs, and run r's numbers
+are the same bit for bit whichever batch it is trained in.
 
-Randomness: one numpy generator (episode seeds, exploration, HER, batch sampling) and
-SAC's own torch generator (reparameterisation noise); test episodes draw their reset seeds from a
-generator of (seed, epoch) and never touch the training stream. All of it is in
-``state_dict`` so that a resumed run continues bit for bit.
+Per run: epochs x cycles x episodes; after EVERY training episode its segments are
+HER-stored, the normalisers updated and ``grad_steps_per_episode`` gradient steps done.
+The last ``int(eta * J)`` episodes of each cycle are demonstrated (``a2.demo``). After
+every epoch: K test episodes on the final goal without demonstrations
+(``test_success``) and, for every subgoal i, K episodes guided by ``[0..i]``
+(``demo_success_i``, success = subgoal i achieved at the last step); the latter feed
+adaptive exploration (Eq. 4).
+
+Lockstep: all runs play their episode j of a cycle at the same time, one stacked
+forward per env step; a run whose episode has ended (the grid's goal cell) simply
+waits, so early ends never change another run's episode.
+
+Randomness, per run: one numpy generator (episode seeds, exploration, HER, batch
+sampling), SAC's torch generator (reparameterisation noise) and the network
+initialisation generator, all seeded with the run's seed; test episodes draw their
+reset seeds from a generator of (seed, epoch) and never touch the training stream. All
+of it is in ``run_state`` so that a resumed run continues bit for bit.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, Callable, Sequence
 
 import numpy as np
-import torch
 
-from a2.agents import make_agent
+from a2.agents import Agent, make_agent
 from a2.buffer import ReplayBuffer
 from a2.config import LoopConfig
 from a2.demo import EpisodeRecorder
 from a2.explore import AdaptiveExploration
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What makes one run of a batch: its seed and its variant of the method."""
+
+    seed: int
+    """Seed of every random stream of the run."""
+    eta: float = 0.0
+    """Share of demonstrated episodes per cycle (0 = vanilla)."""
+    tau: float | None = None
+    """AE polyak rate tau_S; None = no adaptive exploration."""
 
 
 @dataclass
@@ -36,154 +60,225 @@ class EpisodeResult:
     final_index: int
 
 
-class Trainer:
-    def __init__(self, env, agent_name: str, agent_cfg, loop_cfg: LoopConfig, seed: int,
-                 device: str = "cpu") -> None:
-        self.env = env
-        self.u = env.unwrapped
-        self.agent_name = agent_name
-        self.cfg = loop_cfg
-        self.seed = int(seed)
+class Run:
+    """The state one run owns: env, buffer, AE, random stream, counters and rows."""
+
+    def __init__(self, env, spec: RunSpec, cfg: LoopConfig, agent: Agent) -> None:
+        self.env, self.u, self.spec = env, env.unwrapped, spec
+        self.cfg = replace(cfg, eta=float(spec.eta), tau=spec.tau)
+        self.seed = int(spec.seed)
         self.n_sub = int(self.u.n_subgoals)
-        sp = self.u.observation_space if hasattr(self.u, "observation_space") else env.observation_space
-        obs_dim = int(np.prod(sp["observation"].shape))
-        goal_dim = int(np.prod(sp["desired_goal"].shape))
-        torch.manual_seed(self.seed)
         self.rng = np.random.default_rng(self.seed)
-        self.agent = make_agent(agent_name, obs_dim, goal_dim, env.action_space, agent_cfg, device, self.seed)
-        act_space = env.action_space
-        if self.agent.discrete:
-            self.buffer = ReplayBuffer(loop_cfg.buffer_size, obs_dim, goal_dim, (), np.int64)
-        else:
-            if not (np.all(act_space.low == -1.0) and np.all(act_space.high == 1.0)):
-                raise ValueError("continuous agents expect an action space of [-1, 1]")
-            self.buffer = ReplayBuffer(loop_cfg.buffer_size, obs_dim, goal_dim, act_space.shape, np.float32)
-        self.ae = AdaptiveExploration(agent_name, self.n_sub, loop_cfg.tau, agent_cfg)
-        self.epoch = 0
-        self.env_steps = 0
-        self.grad_steps = 0
+        act_shape, act_dtype = ((), np.int64) if agent.discrete else (env.action_space.shape, np.float32)
+        self.buffer = ReplayBuffer(cfg.buffer_size, agent.obs_dim, agent.goal_dim, act_shape, act_dtype)
+        self.ae = AdaptiveExploration(self.n_sub, spec.tau, agent.exploration)
+        self.epoch = self.env_steps = self.grad_steps = 0
         self.wall_s = 0.0
         self.rows: list[dict[str, Any]] = []
+        self.loss_sum: dict[str, float] = {}
+        self.loss_n: dict[str, int] = {}
+
+
+class _Episode:
+    """One episode of one run, advanced a step at a time by the lockstep rollout."""
+
+    def __init__(self, run: Run, seed: int, guide_upto: int | None, train: bool) -> None:
+        self.run, self.train = run, train
+        self.guided = guide_upto is not None
+        self.last = int(guide_upto) if self.guided else run.n_sub - 1
+        self.j = 0 if self.guided else run.n_sub - 1
+        self.obs, info = run.env.reset(seed=int(seed), options={"goal_index": self.j})
+        self.info = info
+        self.rec = EpisodeRecorder(self.obs, info["subgoal_goals"]) if train else None
+        self.steps = 0
+
+    def step(self, action) -> bool:
+        """Apply ``action``; True once the episode has ended."""
+        run = self.run
+        self.obs, reward, terminated, truncated, self.info = run.env.step(action)
+        self.steps += 1
+        if self.train:
+            self.rec.step(action, self.obs, self.info["subgoal_goals"])
+            run.env_steps += 1
+        if self.guided and self.j < self.last and float(reward) == 0.0:
+            if self.train:
+                self.rec.switch(self.j)
+            self.j += 1
+            self.obs = run.u.set_goal_index(self.j)
+        return bool(terminated or truncated)
+
+    def finish(self, agent: Agent, r: int) -> EpisodeResult:
+        """Store the segments (HER) and update the normalisers of a training episode."""
+        run = self.run
+        goal = self.info["subgoal_goals"][self.last]
+        success = self.j == self.last and bool(run.u.goal_achieved(self.obs["achieved_goal"], goal))
+        if self.train:
+            for seg in self.rec.segments(last_label=self.j):
+                run.buffer.store_segment(seg, run.u.compute_reward, run.cfg.her_k, run.rng)
+            agent.update_normalizers(r, np.stack(self.rec.obs), np.stack(self.rec.ag))
+        return EpisodeResult(success, self.steps, self.j)
+
+
+class Trainer:
+    """R runs of one task and one agent trained in lockstep (R = 1: a solo run)."""
+
+    def __init__(self, envs: Sequence, agent_name: str, agent_cfg, loop_cfg: LoopConfig,
+                 runs: Sequence[RunSpec], device: str = "cpu") -> None:
+        if len(envs) != len(runs) or not runs:
+            raise ValueError("a batch needs one env per run and at least one run")
+        self.cfg = loop_cfg
+        sp = envs[0].unwrapped.observation_space
+        obs_dim = int(np.prod(sp["observation"].shape))
+        goal_dim = int(np.prod(sp["desired_goal"].shape))
+        act_space = envs[0].action_space
+        self.agent = make_agent(agent_name, obs_dim, goal_dim, act_space, agent_cfg,
+                                [r.seed for r in runs], device)
+        if not self.agent.discrete and not (np.all(act_space.low == -1.0) and np.all(act_space.high == 1.0)):
+            raise ValueError("continuous agents expect an action space of [-1, 1]")
+        self.runs = [Run(env, spec, loop_cfg, self.agent) for env, spec in zip(envs, runs)]
+        self.n_sub = self.runs[0].n_sub
+
+    @classmethod
+    def solo(cls, env, agent_name: str, agent_cfg, loop_cfg: LoopConfig, seed: int,
+             device: str = "cpu") -> "Trainer":
+        """One run, its variant taken from ``loop_cfg`` (eta, tau)."""
+        return cls([env], agent_name, agent_cfg, loop_cfg, [RunSpec(int(seed), loop_cfg.eta, loop_cfg.tau)], device)
 
     # ------------------------------------------------------------------ episodes
-    def rollout(self, seed: int, guide_upto: int | None, explore: bool, train: bool) -> EpisodeResult:
-        """One episode. ``guide_upto=i``: abstract demonstration [0..i]; None: final goal only."""
-        u, last_sub = self.u, self.n_sub - 1
-        guided = guide_upto is not None
-        last = int(guide_upto) if guided else last_sub
-        j = 0 if guided else last_sub
-        obs, info = self.env.reset(seed=int(seed), options={"goal_index": j})
-        rec = EpisodeRecorder(obs, info["subgoal_goals"]) if train else None
-        steps = 0
-        while True:
-            params = self.ae.for_subgoal(j, self.env_steps) if explore else None
-            action = self.agent.act(obs["observation"], obs["desired_goal"], params, self.rng)
-            obs, reward, terminated, truncated, info = self.env.step(action)
-            steps += 1
-            if train:
-                rec.step(action, obs, info["subgoal_goals"])
-                self.env_steps += 1
-            if guided and j < last and float(reward) == 0.0:
-                if train:
-                    rec.switch(j)
-                j += 1
-                obs = u.set_goal_index(j)
-            if terminated or truncated:
-                break
-        success = j == last and bool(u.goal_achieved(obs["achieved_goal"], info["subgoal_goals"][last]))
-        if train:
-            for seg in rec.segments(last_label=j):
-                self.buffer.store_segment(seg, u.compute_reward, self.cfg.her_k, self.rng)
-            self.agent.update_normalizers(np.stack(rec.obs), np.stack(rec.ag))
-        return EpisodeResult(success, steps, j)
+    def rollout(self, idx: Sequence[int], seeds: Sequence[int], guide: Sequence[int | None], explore: bool,
+                train: bool) -> list[EpisodeResult]:
+        """One episode of each run ``idx[i]`` (reset seed ``seeds[i]``), all in lockstep.
 
-    def train_episode(self, demo: bool) -> dict[str, float]:
-        seed = int(self.rng.integers(2**31 - 1))
-        self.rollout(seed, self.n_sub - 1 if demo else None, explore=True, train=True)
-        sums: dict[str, float] = {}
-        counts: dict[str, int] = {}
+        ``guide[i]=k``: abstract demonstration [0..k]; None: the final goal only.
+        """
+        eps = [_Episode(self.runs[r], s, g, train) for r, s, g in zip(idx, seeds, guide)]
+        active = list(range(len(eps)))
+        while active:
+            runs = np.array([idx[i] for i in active])
+            obs = np.stack([eps[i].obs["observation"] for i in active])
+            goal = np.stack([eps[i].obs["desired_goal"] for i in active])
+            params = [self.runs[idx[i]].ae.for_subgoal(eps[i].j, self.runs[idx[i]].env_steps) if explore else None
+                      for i in active]
+            actions = self.agent.act(obs, goal, runs, params, [self.runs[idx[i]].rng for i in active])
+            active = [i for i, a in zip(active, actions) if not eps[i].step(a)]
+        return [e.finish(self.agent, r) for e, r in zip(eps, idx)]
+
+    def train_episode(self, j: int) -> None:
+        """Episode j of the current cycle for every run, then the runs' gradient steps."""
+        all_runs = range(len(self.runs))
+        seeds = [int(run.rng.integers(2**31 - 1)) for run in self.runs]
+        guide = [self.n_sub - 1 if run.cfg.is_demo_episode(j) else None for run in self.runs]
+        self.rollout(all_runs, seeds, guide, explore=True, train=True)
         for _ in range(self.cfg.grad_steps_per_episode):
-            losses = self.agent.update(self.buffer.sample(self.agent.cfg.batch_size, self.rng))
-            self.grad_steps += 1
-            for k, v in losses.items():
-                sums[k] = sums.get(k, 0.0) + v
-                counts[k] = counts.get(k, 0) + 1
+            losses = self.agent.update(self.sample())
+            for r, run in enumerate(self.runs):
+                run.grad_steps += 1
+                for k, v in losses.items():
+                    run.loss_sum[k] = run.loss_sum.get(k, 0.0) + float(v[r])
+                    run.loss_n[k] = run.loss_n.get(k, 0) + 1
         self.agent.sync_acting()
-        return {k: sums[k] / counts[k] for k in sums} | {f"_n_{k}": counts[k] for k in counts}
 
-    def test(self) -> tuple[float, np.ndarray]:
-        """(final-goal success without demos, per-subgoal demo-guided success)."""
-        K = self.cfg.test_episodes
-        seeds = np.random.default_rng([self.seed, 7919, self.epoch]).integers(
-            2**31 - 1, size=(self.n_sub + 1, K))
-        final = np.mean([self.rollout(s, None, False, False).success for s in seeds[0]]) if K else np.nan
-        demo = np.array([np.mean([self.rollout(s, i, False, False).success for s in seeds[i + 1]])
-                         if K else np.nan for i in range(self.n_sub)])
-        return float(final), demo
+    def sample(self) -> dict[str, np.ndarray]:
+        """One replay batch per run, stacked ``(R, B, ...)``, each from its own buffer and rng."""
+        B = self.agent.cfg.batch_size
+        bufs = [run.buffer for run in self.runs]
+        out = {k: np.empty((len(bufs), B, *s), d) for k, (s, d) in bufs[0].shapes.items()}
+        for r, (buf, run) in enumerate(zip(bufs, self.runs)):
+            buf.sample_into({k: v[r] for k, v in out.items()}, B, run.rng)
+        return out
+
+    def test(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per run: final-goal success without demos ``(R,)``; demo-guided success ``(R, N)``."""
+        K, R, N = self.cfg.test_episodes, len(self.runs), self.n_sub
+        if K == 0:
+            return np.full(R, np.nan), np.full((R, N), np.nan)
+        seeds = [np.random.default_rng([run.seed, 7919, run.epoch]).integers(2**31 - 1, size=(N + 1, K))
+                 for run in self.runs]
+        wins = np.zeros((R, N + 1))
+        for slot in range(N + 1):
+            guide = [None if slot == 0 else slot - 1] * R
+            for k in range(K):
+                res = self.rollout(range(R), [s[slot, k] for s in seeds], guide, False, False)
+                wins[:, slot] += [x.success for x in res]
+        rates = wins / K
+        return rates[:, 0], rates[:, 1:]
 
     # ------------------------------------------------------------------ epochs
-    def run_epoch(self) -> dict[str, Any]:
+    def run_epoch(self, on_cycle: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
+        """One epoch of every run; returns the new row of each run."""
         t0 = time.perf_counter()
         c = self.cfg
-        loss_sum: dict[str, float] = {}
-        loss_n: dict[str, int] = {}
-        for _cycle in range(c.cycles):
+        for run in self.runs:
+            run.loss_sum, run.loss_n = {}, {}
+        for cycle in range(c.cycles):
             for j in range(c.episodes_per_cycle):
-                out = self.train_episode(c.is_demo_episode(j))
-                for k, v in out.items():
-                    if not k.startswith("_n_"):
-                        n = out[f"_n_{k}"]
-                        loss_sum[k] = loss_sum.get(k, 0.0) + v * n
-                        loss_n[k] = loss_n.get(k, 0) + n
-        self.epoch += 1
+                self.train_episode(j)
+            if on_cycle is not None:
+                on_cycle(cycle + 1)
+        for run in self.runs:
+            run.epoch += 1
         final, demo = self.test()
-        self.ae.update(demo)
-        self.wall_s += time.perf_counter() - t0
-        row: dict[str, Any] = {"epoch": self.epoch, "env_steps": self.env_steps,
-                               "grad_steps": self.grad_steps, "wall_s": round(self.wall_s, 3),
+        elapsed = time.perf_counter() - t0
+        rows = []
+        for r, run in enumerate(self.runs):
+            run.ae.update(demo[r])
+            run.wall_s += elapsed
+            rows.append(self._row(r, run, float(final[r]), demo[r]))
+            run.rows.append(rows[-1])
+        return rows
+
+    def _row(self, r: int, run: Run, final: float, demo: np.ndarray) -> dict[str, Any]:
+        row: dict[str, Any] = {"epoch": run.epoch, "env_steps": run.env_steps,
+                               "grad_steps": run.grad_steps, "wall_s": round(run.wall_s, 3),
                                "test_success": final}
-        for i in range(self.n_sub):
-            row[f"demo_success_{i}"] = float(demo[i])
-        S = self.ae.reported_S()
-        for i in range(self.n_sub):
-            row[f"ae_rate_{i}"] = float(S[i])
-        for name, vec in self.ae.params(self.env_steps).items():
-            for i in range(self.n_sub):
-                row[f"{name}_{i}"] = float(vec[i])
-        keys = ["loss_critic"] + (["loss_actor"] if self.agent_name != "dqn" else [])
-        for k in keys:
-            row[k] = loss_sum[k] / loss_n[k] if loss_n.get(k) else float("nan")
-        if self.agent_name == "sac":
-            row["alpha"] = self.agent.alpha
-        row["buffer_size"] = len(self.buffer)
-        self.rows.append(row)
+        row.update({f"demo_success_{i}": float(demo[i]) for i in range(self.n_sub)})
+        S = run.ae.reported_S()
+        row.update({f"ae_rate_{i}": float(S[i]) for i in range(self.n_sub)})
+        for name, vec in run.ae.params(run.env_steps).items():
+            row.update({f"{name}_{i}": float(vec[i]) for i in range(self.n_sub)})
+        for k in self.agent.loss_columns:
+            row[k] = run.loss_sum[k] / run.loss_n[k] if run.loss_n.get(k) else float("nan")
+        row.update(self.agent.epoch_columns(r))
+        row["buffer_size"] = len(run.buffer)
         return row
 
     def done(self) -> bool:
-        return self.epoch >= self.cfg.epochs
+        return all(run.epoch >= run.cfg.epochs for run in self.runs)
+
+    @property
+    def epoch(self) -> int:
+        return self.runs[0].epoch
 
     # ------------------------------------------------------------------ state
-    def state_dict(self) -> dict[str, Any]:
-        env_rng = getattr(self.u, "_np_random", None)
+    def run_state(self, r: int) -> dict[str, Any]:
+        """Everything of run ``r`` needed to continue it bit for bit, in any batch."""
+        run = self.runs[r]
+        env_rng = getattr(run.u, "_np_random", None)
         return {
-            "epoch": self.epoch, "env_steps": self.env_steps, "grad_steps": self.grad_steps,
-            "wall_s": self.wall_s, "rows": [dict(r) for r in self.rows],
-            "agent": self.agent.state_dict(), "buffer": self.buffer.state_dict(),
-            "ae": self.ae.state_dict(), "rng": self.rng.bit_generator.state,
-            "torch_rng": torch.get_rng_state(),
+            "epoch": run.epoch, "env_steps": run.env_steps, "grad_steps": run.grad_steps,
+            "wall_s": run.wall_s, "rows": [dict(x) for x in run.rows],
+            "agent": self.agent.run_state(r), "buffer": run.buffer.state_dict(),
+            "ae": run.ae.state_dict(), "rng": run.rng.bit_generator.state,
             "env_rng": None if env_rng is None else env_rng.bit_generator.state,
         }
 
-    def load_state_dict(self, s: dict[str, Any]) -> None:
-        self.epoch, self.env_steps = int(s["epoch"]), int(s["env_steps"])
-        self.grad_steps, self.wall_s = int(s["grad_steps"]), float(s["wall_s"])
-        self.rows = [dict(r) for r in s["rows"]]
-        self.agent.load_state_dict(s["agent"])
-        self.buffer.load_state_dict(s["buffer"])
-        self.ae.load_state_dict(s["ae"])
-        self.rng.bit_generator.state = s["rng"]
-        torch.set_rng_state(s["torch_rng"].cpu())
+    def load_run_state(self, r: int, s: dict[str, Any]) -> None:
+        run = self.runs[r]
+        run.epoch, run.env_steps = int(s["epoch"]), int(s["env_steps"])
+        run.grad_steps, run.wall_s = int(s["grad_steps"]), float(s["wall_s"])
+        run.rows = [dict(x) for x in s["rows"]]
+        self.agent.load_run_state(r, s["agent"])
+        run.buffer.load_state_dict(s["buffer"])
+        run.ae.load_state_dict(s["ae"])
+        run.rng.bit_generator.state = s["rng"]
         if s.get("env_rng") is not None:
             bitgen = getattr(np.random, s["env_rng"]["bit_generator"])()
             bitgen.state = s["env_rng"]
-            self.u._np_random = np.random.Generator(bitgen)
+            run.u._np_random = np.random.Generator(bitgen)
+
+    def state_dict(self) -> list[dict[str, Any]]:
+        return [self.run_state(r) for r in range(len(self.runs))]
+
+    def load_state_dict(self, states: Sequence[dict[str, Any]]) -> None:
+        for r, s in enumerate(states):
+            self.load_run_state(r, s)

@@ -1,64 +1,103 @@
-"""Networks (orthogonal weights, zero biases) and their fast numpy forward for acting.
+"""Networks of R runs stacked into one module, and their numpy twin for acting.
 
-Acting on one observation through torch costs ~50 us per call; the same forward in
-numpy is a few matrix-vector products (~10 us). ``NumpyMLP`` holds numpy arrays that,
-on CPU, are *views* of the torch parameters (``tensor.numpy()`` shares memory and every
-optimiser / polyak / ``load_state_dict`` update is in place), so it never goes stale.
-On another device ``refresh()`` copies the weights back (the loop calls it after updates).
+Every network holds the weights of ``R`` independent runs (``R = 1`` for a solo run):
+layer ``k`` is a weight ``(R, out, in)`` and a bias ``(R, out)``, and a forward maps
+``(R, B, in)`` to ``(R, B, out)`` with one ``torch.baddbmm`` per layer. Run ``r``'s slice
+of a batched forward/backward is bit-identical to the same computation on that run
+alone (per-slice gemm; elementwise optimisers), so a batch of runs is R solo runs done
+in one sequence of kernels (PureJaxRL's idea, in torch). The losses of the runs are
+summed before ``backward``: run ``r``'s gradient is then exactly the gradient of its
+own loss.
+
+Exactness needs one more rule: torch's elementwise CPU kernels (Adam, polyak lerp,
+exp, ...) run vectorised chunks plus a scalar tail, and the two may round differently
+(FMA). So every per-run block of a stacked parameter is a multiple of ``PAD`` floats:
+weights are ``out x in`` with ``in`` or ``out`` a hidden width (64, 128, 256), and the
+biases are stored padded to ``PAD`` columns (the padding never receives a gradient and
+stays 0). Every slice then lies in the vectorised part for any R, R = 1 included.
+This holds for one thread and for batch sizes that are multiples of ``PAD``.
+
+Initialisation: orthogonal weights, zero biases, drawn from the *run's own* generator
+(``init_generators``, seeded with the run's seed), so a run's initial weights never
+depend on which other runs share its batch.
+
+``NumpyStackedMLP`` holds numpy arrays that, on CPU, are views of the torch parameters
+(``tensor.numpy()`` shares memory and every optimiser / polyak / ``load_state_dict``
+update is in place), so acting never goes stale; on another device ``refresh()``
+copies the weights back (the loop calls it after the updates of an episode).
 """
 
 from __future__ import annotations
+
+from typing import Sequence
 
 import numpy as np
 import torch
 from torch import nn
 
 
-def orthogonal_init(module: nn.Module) -> None:
-    for m in module.modules():
-        if isinstance(m, nn.Linear):
-            nn.init.orthogonal_(m.weight)
-            nn.init.zeros_(m.bias)
+PAD = 64
+"""Per-run blocks of stacked tensors are multiples of this many floats (see above)."""
 
 
-class MLP(nn.Module):
-    """in -> hidden... -> out with ReLU between layers, optional tanh on the output."""
+def padded(n: int) -> int:
+    """``n`` rounded up to a multiple of ``PAD``."""
+    return -(-int(n) // PAD) * PAD
 
-    def __init__(self, in_dim: int, hidden: tuple[int, ...], out_dim: int, out_tanh: bool = False) -> None:
+
+def init_generators(seeds: Sequence[int]) -> list[torch.Generator]:
+    """One CPU generator per run, seeded with the run's seed (network initialisation)."""
+    return [torch.Generator().manual_seed(int(s)) for s in seeds]
+
+
+class StackedMLP(nn.Module):
+    """R MLPs ``in -> hidden... -> out`` (ReLU between layers, optional tanh output)."""
+
+    def __init__(self, gens: Sequence[torch.Generator], in_dim: int, hidden: tuple[int, ...],
+                 out_dim: int, out_tanh: bool = False) -> None:
         super().__init__()
-        dims = [in_dim, *hidden, out_dim]
-        self.linears = nn.ModuleList(nn.Linear(a, b) for a, b in zip(dims[:-1], dims[1:]))
-        self.out_tanh = out_tanh
-        orthogonal_init(self)
+        R = len(gens)
+        dims = [int(in_dim), *map(int, hidden), int(out_dim)]
+        self.n_runs, self.out_tanh, self.dims = R, out_tanh, dims
+        self.weights = nn.ParameterList(nn.Parameter(torch.empty(R, b, a)) for a, b in zip(dims[:-1], dims[1:]))
+        self.biases = nn.ParameterList(nn.Parameter(torch.zeros(R, padded(b))) for b in dims[1:])
+        with torch.no_grad():
+            for w in self.weights:
+                for r, g in enumerate(gens):
+                    nn.init.orthogonal_(w[r], generator=g)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        last = len(self.linears) - 1
-        for i, lin in enumerate(self.linears):
-            x = lin(x)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            if w.shape[1] == 1:  # a width-1 head: torch's bmm takes a gemv path whose slices are
+                # not exact across R, the explicit product-and-sum is
+                x = (x * w).sum(-1, keepdim=True) + b[:, None, :1]
+            else:
+                x = torch.baddbmm(b[:, None, : w.shape[1]], x, w.transpose(1, 2))
             if i < last:
                 x = torch.relu(x)
         return torch.tanh(x) if self.out_tanh else x
 
 
-class TwinCritic(nn.Module):
-    """Two independent Q(s, g, a) networks."""
+class StackedTwinCritic(nn.Module):
+    """Two independent stacked Q(s, g, a) networks; outputs ``(R, B)`` each."""
 
-    def __init__(self, in_dim: int, hidden: tuple[int, ...]) -> None:
+    def __init__(self, gens: Sequence[torch.Generator], in_dim: int, hidden: tuple[int, ...]) -> None:
         super().__init__()
-        self.q1 = MLP(in_dim, hidden, 1)
-        self.q2 = MLP(in_dim, hidden, 1)
+        self.q1 = StackedMLP(gens, in_dim, hidden, 1)
+        self.q2 = StackedMLP(gens, in_dim, hidden, 1)
 
     def forward(self, xa: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.q1(xa).squeeze(-1), self.q2(xa).squeeze(-1)
 
 
-class GaussianActor(nn.Module):
-    """Trunk MLP -> (mean, log_std) per action dimension; log_std clamped."""
+class StackedGaussianActor(nn.Module):
+    """Stacked trunk -> (mean, log_std) per action dimension; log_std clamped."""
 
-    def __init__(self, in_dim: int, hidden: tuple[int, ...], act_dim: int,
+    def __init__(self, gens: Sequence[torch.Generator], in_dim: int, hidden: tuple[int, ...], act_dim: int,
                  log_std_min: float, log_std_max: float) -> None:
         super().__init__()
-        self.net = MLP(in_dim, hidden, 2 * act_dim)
+        self.net = StackedMLP(gens, in_dim, hidden, 2 * act_dim)
         self.act_dim = act_dim
         self.log_std_min, self.log_std_max = log_std_min, log_std_max
 
@@ -67,11 +106,16 @@ class GaussianActor(nn.Module):
         mean, log_std = out[..., : self.act_dim], out[..., self.act_dim:]
         return mean, log_std.clamp(self.log_std_min, self.log_std_max)
 
-    def sample(self, x: torch.Tensor, generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-        """Reparameterised tanh-Gaussian action and its log-probability."""
+    def sample(self, x: torch.Tensor, gens: Sequence[torch.Generator]) -> tuple[torch.Tensor, torch.Tensor]:
+        """Reparameterised tanh-Gaussian actions ``(R, B, A)`` and log-probabilities ``(R, B)``.
+
+        Run ``r``'s noise comes from its own generator ``gens[r]``.
+        """
         mean, log_std = self(x)
         std = log_std.exp()
-        noise = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
+        shape = mean.shape[1:]
+        noise = torch.stack([torch.randn(shape, generator=g, device=mean.device, dtype=mean.dtype)
+                             for g in gens])
         u = mean + std * noise
         a = torch.tanh(u)
         # log N(u; mean, std) - log|d tanh(u)/du|, the latter as 2 (log 2 - u - softplus(-2u))
@@ -80,28 +124,43 @@ class GaussianActor(nn.Module):
         return a, logp
 
 
-class NumpyMLP:
-    """numpy twin of an ``MLP`` for single-observation acting."""
+class NumpyStackedMLP:
+    """numpy twin of a ``StackedMLP``: one forward for one observation of each chosen run."""
 
-    def __init__(self, mlp: MLP) -> None:
+    def __init__(self, mlp: StackedMLP) -> None:
         self.mlp = mlp
         self.out_tanh = mlp.out_tanh
         self.refresh()
 
     def refresh(self) -> None:
-        self.layers = [(lin.weight.detach().cpu().numpy(), lin.bias.detach().cpu().numpy())
-                       for lin in self.mlp.linears]
+        self.layers = [(w.detach().cpu().numpy(), b.detach()[:, : w.shape[1]].cpu().numpy())
+                       for w, b in zip(self.mlp.weights, self.mlp.biases)]
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
+    def __call__(self, x: np.ndarray, runs: np.ndarray | None = None) -> np.ndarray:
+        """``x`` is ``(n, in)``, row i for run ``runs[i]`` (default: all runs in order)."""
         last = len(self.layers) - 1
+        h = np.asarray(x, np.float32)[:, :, None]
         for i, (w, b) in enumerate(self.layers):
-            x = w @ x + b
+            if runs is not None:
+                w, b = w[runs], b[runs]
+            h = w @ h + b[:, :, None]
             if i < last:
-                np.maximum(x, 0.0, out=x)
-        return np.tanh(x) if self.out_tanh else x
+                np.maximum(h, 0.0, out=h)
+        h = h[:, :, 0]
+        return np.tanh(h) if self.out_tanh else h
 
 
 def polyak_update(target: nn.Module, online: nn.Module, rate: float) -> None:
     """target <- (1 - rate) * target + rate * online, in place."""
     with torch.no_grad():
         torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), rate)
+
+
+def adam(params, lr: float, device: torch.device) -> torch.optim.Adam:
+    """Adam with torch's fused kernel (CPU and CUDA): elementwise, so stacking runs is exact."""
+    return torch.optim.Adam(params, lr=lr, fused=True)
+
+
+def run_slice(state: dict[str, torch.Tensor], r: int) -> dict[str, torch.Tensor]:
+    """Run ``r``'s slice of a stacked module's (or optimiser moment's) state dict, cloned."""
+    return {k: v[r: r + 1].detach().clone() for k, v in state.items()}

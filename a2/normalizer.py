@@ -1,8 +1,10 @@
-"""Running z-score normaliser of observations and goals (DDPG and SAC).
+"""Running z-score normalisers of observations and goals, one set of statistics per run.
 
-Statistics are sums in float64 over every vector seen so far; ``update`` is called after
-each training episode with its states / achieved goals. ``normalize`` returns
-``clip((x - mean) / (std + eps), -clip, clip)`` in float32. Before any data mean = 0, std = 1.
+Statistics are float64 sums over every vector a run has seen; ``update(r, x)`` is called
+after each of run ``r``'s training episodes with its states / achieved goals.
+``normalize`` returns ``clip((x - mean_r) / (std_r + eps), -clip, clip)`` in float32
+(elementwise, so a run's result does not depend on the other runs). Before any data
+mean = 0 and std = 1. DQN uses none (``enabled=False``: values pass through as float32).
 """
 
 from __future__ import annotations
@@ -10,62 +12,58 @@ from __future__ import annotations
 import numpy as np
 
 
-class RunningNormalizer:
-    def __init__(self, dim: int, eps: float = 1e-3, clip: float = 5.0) -> None:
-        self.dim = int(dim)
-        self.eps = float(eps)
-        self.clip = float(clip)
-        self.count = 0
-        self.sum = np.zeros(self.dim, np.float64)
-        self.sumsq = np.zeros(self.dim, np.float64)
-        self._refresh()
+class StackedNormalizer:
+    def __init__(self, n_runs: int, dim: int, eps: float = 1e-3, clip: float | None = 5.0,
+                 enabled: bool = True) -> None:
+        self.n_runs, self.dim = int(n_runs), int(dim)
+        self.eps, self.clip, self.enabled = float(eps), clip, enabled
+        self.count = np.zeros(self.n_runs, np.int64)
+        self.sum = np.zeros((self.n_runs, self.dim), np.float64)
+        self.sumsq = np.zeros((self.n_runs, self.dim), np.float64)
+        self.mean = np.zeros((self.n_runs, self.dim), np.float32)
+        self.std = np.ones((self.n_runs, self.dim), np.float32)
+        self._inv = np.zeros((self.n_runs, self.dim), np.float32)
+        for r in range(self.n_runs):
+            self._refresh(r)
 
-    def _refresh(self) -> None:
-        if self.count == 0:
-            self.mean = np.zeros(self.dim, np.float32)
-            self.std = np.ones(self.dim, np.float32)
+    def _refresh(self, r: int) -> None:
+        if self.count[r] == 0:
+            self.mean[r], self.std[r] = 0.0, 1.0
         else:
-            mean = self.sum / self.count
-            var = np.maximum(self.sumsq / self.count - mean**2, 0.0)
-            self.mean = mean.astype(np.float32)
-            self.std = np.sqrt(var).astype(np.float32)
-        self._inv = (1.0 / (self.std + self.eps)).astype(np.float32)
+            mean = self.sum[r] / self.count[r]
+            var = np.maximum(self.sumsq[r] / self.count[r] - mean**2, 0.0)
+            self.mean[r] = mean.astype(np.float32)
+            self.std[r] = np.sqrt(var).astype(np.float32)
+        self._inv[r] = (1.0 / (self.std[r] + self.eps)).astype(np.float32)
 
-    def update(self, x: np.ndarray) -> None:
+    def update(self, r: int, x: np.ndarray) -> None:
+        if not self.enabled:
+            return
         x = np.asarray(x, np.float64).reshape(-1, self.dim)
-        self.count += len(x)
-        self.sum += x.sum(axis=0)
-        self.sumsq += (x * x).sum(axis=0)
-        self._refresh()
+        self.count[r] += len(x)
+        self.sum[r] += x.sum(axis=0)
+        self.sumsq[r] += (x * x).sum(axis=0)
+        self._refresh(r)
 
-    def normalize(self, x: np.ndarray) -> np.ndarray:
-        z = (np.asarray(x, np.float32) - self.mean) * self._inv
+    def normalize(self, x: np.ndarray, runs: np.ndarray | None = None) -> np.ndarray:
+        """``runs=None``: ``x`` is ``(R, ..., dim)``; else ``x`` is ``(n, dim)``, row i of run ``runs[i]``."""
+        x = np.asarray(x, np.float32)
+        if not self.enabled:
+            return x
+        if runs is None:
+            shape = (self.n_runs,) + (1,) * (x.ndim - 2) + (self.dim,)
+            mean, inv = self.mean.reshape(shape), self._inv.reshape(shape)
+        else:
+            mean, inv = self.mean[runs], self._inv[runs]
+        z = (x - mean) * inv
         return np.clip(z, -self.clip, self.clip, out=z)
 
-    def state_dict(self) -> dict:
-        return {"count": self.count, "sum": self.sum.copy(), "sumsq": self.sumsq.copy()}
+    def run_state(self, r: int) -> dict:
+        return {"count": int(self.count[r]), "sum": self.sum[r].copy(), "sumsq": self.sumsq[r].copy()}
 
-    def load_state_dict(self, state: dict) -> None:
-        self.count = int(state["count"])
-        self.sum = np.asarray(state["sum"], np.float64).copy()
-        self.sumsq = np.asarray(state["sumsq"], np.float64).copy()
-        self._refresh()
-
-
-class IdentityNormalizer:
-    """DQN uses no normalisation: same interface, does nothing."""
-
-    def __init__(self, dim: int) -> None:
-        self.dim = int(dim)
-
-    def update(self, x: np.ndarray) -> None:
-        pass
-
-    def normalize(self, x: np.ndarray) -> np.ndarray:
-        return np.asarray(x, np.float32)
-
-    def state_dict(self) -> dict:
-        return {}
-
-    def load_state_dict(self, state: dict) -> None:
-        pass
+    def load_run_state(self, r: int, state: dict) -> None:
+        self.count[r] = int(state.get("count", 0))
+        if self.enabled:
+            self.sum[r] = np.asarray(state["sum"], np.float64)
+            self.sumsq[r] = np.asarray(state["sumsq"], np.float64)
+        self._refresh(r)

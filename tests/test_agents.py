@@ -1,4 +1,5 @@
-"""The three agents: numpy acting path vs torch, exploration, target clipping, polyak, updates."""
+"""The three agents: numpy acting path vs torch, exploration, target clipping, polyak, updates,
+stacked runs (per-run init, padding rule, per-run state)."""
 
 import io
 
@@ -9,37 +10,57 @@ from gymnasium import spaces
 
 from a2.agents import make_agent
 from a2.config import agent_config
-from a2.nets import MLP, polyak_update
+from a2.nets import PAD, StackedMLP, init_generators, polyak_update
 
 torch.set_num_threads(1)
 OBS, GOAL, ACT = 5, 3, 2
+ONE = np.array([0])
 
 
-def agent(name, **over):
+def agent(name, seeds=(0,), **over):
     space = spaces.Discrete(3) if name == "dqn" else spaces.Box(-1, 1, (ACT,), np.float32)
-    return make_agent(name, OBS, GOAL, space, agent_config(name, **over))
+    return make_agent(name, OBS, GOAL, space, agent_config(name, **over), list(seeds))
 
 
-def batch(name, n=128, seed=0):
+def batch(name, R=1, n=128, seed=0):
     r = np.random.default_rng(seed)
-    a = r.integers(0, 3, n) if name == "dqn" else r.uniform(-1, 1, (n, ACT)).astype(np.float32)
-    return {"obs": r.normal(size=(n, OBS)).astype(np.float32),
-            "next_obs": r.normal(size=(n, OBS)).astype(np.float32),
-            "goal": r.normal(size=(n, GOAL)).astype(np.float32), "action": a,
-            "reward": -(r.random(n) < 0.8).astype(np.float32), "mask": (r.random(n) < 0.8).astype(np.float32)}
+    a = r.integers(0, 3, (R, n)) if name == "dqn" else r.uniform(-1, 1, (R, n, ACT)).astype(np.float32)
+    return {"obs": r.normal(size=(R, n, OBS)).astype(np.float32),
+            "next_obs": r.normal(size=(R, n, OBS)).astype(np.float32),
+            "goal": r.normal(size=(R, n, GOAL)).astype(np.float32), "action": a,
+            "reward": -(r.random((R, n)) < 0.8).astype(np.float32),
+            "mask": (r.random((R, n)) < 0.8).astype(np.float32)}
 
 
-def test_orthogonal_init_and_zero_biases():
-    m = MLP(8, (16, 16), 4)
-    for lin in m.linears:
-        assert torch.all(lin.bias == 0)
-        w = lin.weight.detach()
-        small = w @ w.T if w.shape[0] <= w.shape[1] else w.T @ w
-        torch.testing.assert_close(small, torch.eye(min(w.shape)), atol=1e-5, rtol=0)
+def act1(ag, o, g, explore, rng):
+    return ag.act(o[None], g[None], ONE, [explore], [rng])[0]
+
+
+def test_orthogonal_init_zero_biases_and_per_run_seeds():
+    m = StackedMLP(init_generators([1, 2]), 8, (16, 16), 4)
+    for w, b in zip(m.weights, m.biases):
+        assert torch.all(b == 0) and b.shape[1] % PAD == 0
+        for r in range(2):
+            wr = w[r].detach()
+            small = wr @ wr.T if wr.shape[0] <= wr.shape[1] else wr.T @ wr
+            torch.testing.assert_close(small, torch.eye(min(wr.shape)), atol=1e-5, rtol=0)
+    # run 1 of a batch is initialised exactly like the run with seed 2 alone
+    alone = StackedMLP(init_generators([2]), 8, (16, 16), 4)
+    assert all(torch.equal(a[1], b[0]) for a, b in zip(m.parameters(), alone.parameters()))
+    assert not torch.equal(m.weights[0][0], m.weights[0][1])
+
+
+@pytest.mark.parametrize("name", ["dqn", "ddpg", "sac"])
+def test_every_per_run_block_is_a_multiple_of_pad(name):
+    ag = agent(name, seeds=(0, 1))
+    tensors = [p for m in ag.modules().values() for p in m.parameters()]
+    tensors += [ag.log_alpha] if name == "sac" else []
+    for p in tensors:
+        assert p[0].numel() % PAD == 0, p.shape
 
 
 def test_polyak_averaging():
-    a, b = MLP(2, (3,), 1), MLP(2, (3,), 1)
+    a, b = (StackedMLP(init_generators([0]), 2, (3,), 1) for _ in range(2))
     with torch.no_grad():
         for p in a.parameters():
             p.fill_(0.0)
@@ -64,38 +85,37 @@ def test_target_clipping(name):
 def test_numpy_acting_agrees_with_torch_and_follows_updates(name):
     ag = agent(name)
     r = np.random.default_rng(1)
-    ag.update_normalizers(r.normal(2, 3, (50, OBS)), r.normal(-1, 2, (50, GOAL)))
+    ag.update_normalizers(0, r.normal(2, 3, (50, OBS)), r.normal(-1, 2, (50, GOAL)))
     for _ in range(3):
         ag.update(batch(name))  # the numpy views must see in-place updates
     ag.sync_acting()
     for _ in range(5):
         o, g = r.normal(size=OBS).astype(np.float32), r.normal(size=GOAL).astype(np.float32)
-        x = torch.from_numpy(ag._x(o, g)[None])
+        x = torch.from_numpy(ag._x(o[None], g[None], ONE)[None])
         with torch.no_grad():
             if name == "dqn":
-                ref = int(ag.q_targ(x).argmax())  # acts with the target network
-                assert ag.act(o, g, None, r) == ref
-                np.testing.assert_allclose(ag.np_q(ag._x(o, g)), ag.q_targ(x)[0].numpy(), atol=1e-5)
+                ref = ag.q_targ(x)[0, 0]  # acts with the target network
+                assert act1(ag, o, g, None, r) == int(ref.argmax())
+                np.testing.assert_allclose(ag.np_q(ag._x(o[None], g[None], ONE))[0], ref.numpy(), atol=1e-5)
             elif name == "ddpg":
-                np.testing.assert_allclose(ag.act(o, g, None, r), ag.actor_targ(x)[0].numpy(), atol=1e-5)
-                np.testing.assert_allclose(ag.act(o, g, {"eps": 0.0, "sigma": 0.0}, r),
-                                           ag.actor(x)[0].numpy(), atol=1e-5)
+                np.testing.assert_allclose(act1(ag, o, g, None, r), ag.actor_targ(x)[0, 0].numpy(), atol=1e-5)
+                np.testing.assert_allclose(act1(ag, o, g, {"eps": 0.0, "sigma": 0.0}, r),
+                                           ag.actor(x)[0, 0].numpy(), atol=1e-5)
             else:
-                mean, _ = ag.actor(x)
-                np.testing.assert_allclose(ag.act(o, g, None, r), torch.tanh(mean)[0].numpy(), atol=1e-5)
+                mean = torch.tanh(ag.actor(x)[0])[0, 0].numpy()
+                np.testing.assert_allclose(act1(ag, o, g, None, r), mean, atol=1e-5)
                 # Eq. 3 with S = 1: std scaled to 0 gives the deterministic action
-                np.testing.assert_allclose(ag.act(o, g, {"std_scale": 0.0}, r),
-                                           torch.tanh(mean)[0].numpy(), atol=1e-5)
+                np.testing.assert_allclose(act1(ag, o, g, {"std_scale": 0.0}, r), mean, atol=1e-5)
 
 
 def test_ddpg_epsilon_gaussian():
     ag = agent("ddpg")
     r = np.random.default_rng(0)
     o, g = np.zeros(OBS, np.float32), np.zeros(GOAL, np.float32)
-    base = ag.act(o, g, {"eps": 0.0, "sigma": 0.0}, r)
-    noisy = np.array([ag.act(o, g, {"eps": 0.0, "sigma": 0.05}, r) for _ in range(2000)])
+    base = act1(ag, o, g, {"eps": 0.0, "sigma": 0.0}, r)
+    noisy = np.array([act1(ag, o, g, {"eps": 0.0, "sigma": 0.05}, r) for _ in range(2000)])
     np.testing.assert_allclose((noisy - base).std(axis=0), 0.05, rtol=0.1)
-    rand = np.array([ag.act(o, g, {"eps": 1.0, "sigma": 0.0}, r) for _ in range(2000)])
+    rand = np.array([act1(ag, o, g, {"eps": 1.0, "sigma": 0.0}, r) for _ in range(2000)])
     assert rand.min() < -0.95 and rand.max() > 0.95 and abs(rand.mean()) < 0.05
     assert np.all(np.abs(noisy) <= 1.0)
 
@@ -104,43 +124,51 @@ def test_dqn_epsilon_greedy():
     ag = agent("dqn")
     r = np.random.default_rng(0)
     o, g = np.zeros(OBS, np.float32), np.zeros(GOAL, np.float32)
-    greedy = ag.act(o, g, None, r)
-    assert all(ag.act(o, g, {"eps": 0.0}, r) == greedy for _ in range(50))
-    acts = [ag.act(o, g, {"eps": 1.0}, r) for _ in range(600)]
+    greedy = act1(ag, o, g, None, r)
+    assert all(act1(ag, o, g, {"eps": 0.0}, r) == greedy for _ in range(50))
+    acts = [act1(ag, o, g, {"eps": 1.0}, r) for _ in range(600)]
     assert np.bincount(acts, minlength=3).min() > 150
+
+
+def test_acting_a_subset_of_runs_uses_each_runs_own_weights():
+    ag = agent("ddpg", seeds=(0, 1, 2))
+    o, g = np.ones((2, OBS), np.float32), np.ones((2, GOAL), np.float32)
+    both = ag.act(o, g, np.array([2, 0]), [None, None], [None, None])
+    assert np.array_equal(both[0], ag.act(o[:1], g[:1], np.array([2]), [None], [None])[0])
+    assert np.array_equal(both[1], ag.act(o[:1], g[:1], np.array([0]), [None], [None])[0])
+    assert not np.array_equal(both[0], both[1])
 
 
 def test_sac_delayed_updates_and_alpha():
     ag = agent("sac")
-    assert ag.alpha == pytest.approx(1.0) and ag.target_entropy == -ACT
+    assert ag.alpha[0] == pytest.approx(1.0) and ag.target_entropy == -ACT
     actor0 = [p.detach().clone() for p in ag.actor.parameters()]
     targ0 = [p.detach().clone() for p in ag.critic_targ.parameters()]
     out1 = ag.update(batch("sac"))
     assert "loss_actor" not in out1
     assert all(torch.equal(a, b) for a, b in zip(actor0, ag.actor.parameters()))
     assert all(torch.equal(a, b) for a, b in zip(targ0, ag.critic_targ.parameters()))
-    assert ag.alpha == pytest.approx(1.0)
+    assert ag.alpha[0] == pytest.approx(1.0)
     out2 = ag.update(batch("sac", seed=1))
-    assert "loss_actor" in out2 and ag.alpha != pytest.approx(1.0, abs=1e-6)
+    assert "loss_actor" in out2 and ag.alpha[0] != pytest.approx(1.0, abs=1e-6)
     assert not all(torch.equal(a, b) for a, b in zip(actor0, ag.actor.parameters()))
+    assert torch.all(ag.log_alpha[:, 1:] == 0)  # the padding never moves
 
 
 @pytest.mark.parametrize("name", ["dqn", "ddpg", "sac"])
-def test_state_dict_roundtrip_gives_identical_updates(name):
-    torch.manual_seed(0)
-    a = agent(name)
-    a.update(batch(name))
+def test_run_state_roundtrip_gives_identical_updates(name):
+    a = agent(name, seeds=(5, 6))
+    a.update(batch(name, R=2))
+    a.update(batch(name, R=2, seed=3))
     buf = io.BytesIO()
-    torch.save(a.state_dict(), buf)  # as the checkpoint does (optimiser state is shared otherwise)
+    torch.save(a.run_state(1), buf)  # as the checkpoint does: one run's slices only
     buf.seek(0)
-    state = torch.load(buf, weights_only=False)
-    b = agent(name)
-    b.load_state_dict(state)
-    rng_state = torch.get_rng_state()
-    la = a.update(batch(name, seed=5))
-    torch.set_rng_state(rng_state)
-    lb = b.update(batch(name, seed=5))
-    assert la == lb
+    b = agent(name, seeds=(6,))
+    b.load_run_state(0, torch.load(buf, weights_only=False))
+    nb = batch(name, R=2, seed=5)
+    la = a.update(nb)
+    lb = b.update({k: v[1:] for k, v in nb.items()})
+    assert all(np.array_equal(la[k][1:], lb[k]) for k in lb)
     for (ka, ma), (kb, mb) in zip(a.modules().items(), b.modules().items()):
         for pa, pb in zip(ma.parameters(), mb.parameters()):
-            assert torch.equal(pa, pb), ka
+            assert torch.equal(pa[1:], pb), ka

@@ -3,7 +3,7 @@
 import numpy as np
 
 from a2.config import LoopConfig, agent_config
-from a2.demo import EpisodeRecorder, abstract_demonstration, demo_segments
+from a2.demo import EpisodeRecorder, demo_segments
 from a2.envs.point import PointGridEnv
 from a2.loop import Trainer
 
@@ -28,11 +28,11 @@ class Script:
     def __init__(self, actions):
         self.actions, self.i, self.seen = list(actions), 0, []
 
-    def act(self, obs, goal, explore, rng):
-        self.seen.append(explore)
+    def act(self, obs, goal, runs, explore, rngs):
+        self.seen.extend(explore)
         a = self.actions[self.i % len(self.actions)]
         self.i += 1
-        return a
+        return [a]
 
     def update_normalizers(self, *a):
         pass
@@ -42,19 +42,22 @@ RIGHT, UP = 0, 2
 
 
 def trainer_with(actions, eta=1.0, tau=None, T=12):
-    tr = Trainer(FixedGrid(max_episode_steps=T), "dqn", agent_config("dqn"),
-                 LoopConfig(eta=eta, tau=tau, epochs=1, cycles=1, episodes_per_cycle=1,
-                            grad_steps_per_episode=0, test_episodes=0), seed=0)
+    tr = Trainer.solo(FixedGrid(max_episode_steps=T), "dqn", agent_config("dqn"),
+                      LoopConfig(eta=eta, tau=tau, epochs=1, cycles=1, episodes_per_cycle=1,
+                                 grad_steps_per_episode=0, test_episodes=0), seed=0)
     tr.agent = Script(actions)
     stored = []
-    tr.buffer.store_segment = lambda seg, fn, k, rng: stored.append(
+    tr.runs[0].buffer.store_segment = lambda seg, fn, k, rng: stored.append(
         {**seg, "reward": fn(seg["ag"][1:], seg["goal"])})
     return tr, stored
 
 
+def rollout(tr, guide_upto, explore, train):
+    """One episode of the single run (reset seed 0)."""
+    return tr.rollout([0], [0], [guide_upto], explore, train)[0]
+
+
 def test_demo_segments_pure():
-    assert abstract_demonstration(3) == [0, 1, 2]
-    assert abstract_demonstration(4, upto=1) == [0, 1]
     # subgoal 0 reached at transition 3, subgoal 1 at 7, episode of 10 ends on subgoal 2
     assert demo_segments(10, [(3, 0), (7, 1)], 2) == [(4, 0), (8, 1), (10, 2)]
     assert demo_segments(5, [], 0) == [(5, 0)]
@@ -62,7 +65,7 @@ def test_demo_segments_pure():
 
 def test_scripted_demonstrated_episode_is_cut_at_the_subgoals():
     tr, stored = trainer_with([RIGHT, RIGHT, UP, UP])
-    res = tr.rollout(0, guide_upto=1, explore=True, train=True)
+    res = rollout(tr, 1, True, True)
     assert res.success and res.steps == 4 and res.final_index == 1  # terminates on the goal
     assert len(stored) == 2
     s0, s1 = stored
@@ -82,29 +85,29 @@ def test_scripted_demonstrated_episode_is_cut_at_the_subgoals():
 
 def test_demo_that_never_reaches_the_first_subgoal_is_one_segment_on_subgoal_0():
     tr, stored = trainer_with([UP], T=5)
-    res = tr.rollout(0, guide_upto=1, explore=True, train=True)
+    res = rollout(tr, 1, True, True)
     assert not res.success and res.steps == 5
     assert len(stored) == 1 and stored[0]["label"] == 0 and len(stored[0]["action"]) == 5
 
 
 def test_undemonstrated_episode_is_one_segment_on_the_final_goal():
     tr, stored = trainer_with([RIGHT, RIGHT, UP, UP])
-    res = tr.rollout(0, guide_upto=None, explore=True, train=True)
+    res = rollout(tr, None, True, True)
     assert res.success and len(stored) == 1 and stored[0]["label"] == 1
     np.testing.assert_array_equal(stored[0]["reward"], [-1, -1, -1, 0])
 
 
 def test_exploration_parameter_follows_the_active_subgoal():
     tr, _ = trainer_with([RIGHT, RIGHT, UP, UP], tau=1.0)
-    tr.ae.update(np.array([0.8, 0.2]))  # eps = 0.05 + 0.95 (1 - S)
-    tr.rollout(0, guide_upto=1, explore=True, train=True)
+    tr.runs[0].ae.update(np.array([0.8, 0.2]))  # eps = 0.05 + 0.95 (1 - S)
+    rollout(tr, 1, True, True)
     eps = [p["eps"] for p in tr.agent.seen]
     np.testing.assert_allclose(eps, [0.05 + 0.95 * 0.2] * 2 + [0.05 + 0.95 * 0.8] * 2)
     tr.agent.seen.clear()
-    tr.rollout(0, guide_upto=None, explore=True, train=True)  # no demo: the final goal's entry
+    rollout(tr, None, True, True)  # no demo: the final goal's entry
     np.testing.assert_allclose([p["eps"] for p in tr.agent.seen], [0.05 + 0.95 * 0.8] * 4)
     tr.agent.seen.clear()
-    tr.rollout(0, guide_upto=1, explore=False, train=False)  # tests: no exploration
+    rollout(tr, 1, False, False)  # tests: no exploration
     assert all(p is None for p in tr.agent.seen)
 
 

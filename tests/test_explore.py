@@ -23,9 +23,19 @@ def test_equations():
     assert dqn_epsilon_decay(5e5) == pytest.approx(0.05 + 0.95 * math.exp(-1))
 
 
+def rule(agent):
+    """The agent's own exploration rule (Eqs. 1-3 live on the agent class)."""
+    from gymnasium import spaces
+
+    from a2.agents import make_agent
+
+    space = spaces.Discrete(3) if agent == "dqn" else spaces.Box(-1, 1, (2,), np.float32)
+    return make_agent(agent, 3, 2, space, agent_config(agent)).exploration
+
+
 @pytest.mark.parametrize("agent", ["dqn", "ddpg", "sac"])
 def test_ae_update_sequence(agent):
-    ae = AdaptiveExploration(agent, 3, 0.3, agent_config(agent))
+    ae = AdaptiveExploration(3, 0.3, rule(agent))
     np.testing.assert_array_equal(ae.S, 0.0)  # S_0 = 0
     ae.update(np.array([1.0, 0.5, 0.0]))
     np.testing.assert_allclose(ae.S, [0.3, 0.15, 0.0])
@@ -46,7 +56,7 @@ def test_ae_update_sequence(agent):
 
 @pytest.mark.parametrize("agent", ["dqn", "ddpg", "sac"])
 def test_without_ae_the_defaults_hold(agent):
-    ae = AdaptiveExploration(agent, 2, None, agent_config(agent))
+    ae = AdaptiveExploration(2, None, rule(agent))
     ae.update(np.array([1.0, 1.0]))  # ignored
     assert np.all(np.isnan(ae.reported_S()))
     p = ae.params(env_steps=250000)
@@ -61,4 +71,4 @@ def test_without_ae_the_defaults_hold(agent):
 
 def test_bad_tau():
     with pytest.raises(ValueError, match="tau"):
-        AdaptiveExploration("dqn", 2, 0.0, agent_config("dqn"))
+        AdaptiveExploration(2, 0.0, rule("dqn"))

@@ -24,9 +24,9 @@ torch.set_num_threads(1)
 def test_agent_masters_tiny_goal_task(agent, env, eta, tau, epochs):
     cfg = LoopConfig(eta=eta, tau=tau, epochs=epochs, cycles=4, episodes_per_cycle=8,
                      grad_steps_per_episode=20, test_episodes=10)
-    tr = Trainer(env(), agent, agent_config(agent), cfg, seed=11)
+    tr = Trainer.solo(env(), agent, agent_config(agent), cfg, seed=11)
     while not tr.done():
         tr.run_epoch()
     tr.cfg = LoopConfig(test_episodes=100)
-    final, _ = tr.test()
-    assert final >= 0.9, (agent, final, tr.rows[-1])
+    final = tr.test()[0][0]
+    assert final >= 0.9, (agent, final, tr.runs[0].rows[-1])

@@ -1,26 +1,30 @@
-"""The shared training loop: cycle structure, counters, RNG separation, determinism, resume."""
+"""The shared training loop: cycle structure, counters, RNG separation, determinism, resume,
+and batches: every run of a batch equals, bit for bit, the same run trained alone."""
 
 import io
 
 import numpy as np
+import pytest
 import torch
 
 from a2.config import LoopConfig, agent_config
-from a2.envs.point import PointReachEnv
-from a2.loop import Trainer
+from a2.envs.point import PointGridEnv, PointReachEnv
+from a2.loop import RunSpec, Trainer
 
 torch.set_num_threads(1)
+ENVS = {"dqn": PointGridEnv, "ddpg": PointReachEnv, "sac": PointReachEnv}
 
 
 def make(agent="ddpg", seed=3, **over):
     cfg = dict(eta=0.5, tau=0.3, epochs=3, cycles=2, episodes_per_cycle=4, grad_steps_per_episode=3,
                test_episodes=2)
     cfg.update(over)
-    return Trainer(PointReachEnv(max_episode_steps=6), agent, agent_config(agent), LoopConfig(**cfg), seed)
+    return Trainer.solo(PointReachEnv(max_episode_steps=6), agent, agent_config(agent), LoopConfig(**cfg), seed)
 
 
 def strip(rows):
-    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+    """Rows without the wall clock, as text (NaN compares equal to NaN this way)."""
+    return [{k: repr(v) for k, v in r.items() if k != "wall_s"} for r in rows]
 
 
 def test_cycle_structure_and_counters():
@@ -28,13 +32,13 @@ def test_cycle_structure_and_counters():
     calls = []
     orig = tr.rollout
 
-    def spy(seed, guide_upto, explore, train):
+    def spy(idx, seeds, guide, explore, train):
         if train:
-            calls.append(guide_upto)
-        return orig(seed, guide_upto, explore, train)
+            calls.extend(guide)
+        return orig(idx, seeds, guide, explore, train)
 
     tr.rollout = spy
-    row = tr.run_epoch()
+    row = tr.run_epoch()[0]
     # int(0.5 * 4) = 2 demonstrated episodes, the last two of each cycle, guided [0..N-1]
     assert calls == [None, None, 1, 1] * 2
     assert row["epoch"] == 1 and row["env_steps"] == 8 * 6 and row["grad_steps"] == 8 * 3
@@ -46,21 +50,21 @@ def test_cycle_structure_and_counters():
 
 def test_ae_uses_demo_guided_tests():
     tr = make(tau=0.5)
-    row = tr.run_epoch()
+    row = tr.run_epoch()[0]
     np.testing.assert_allclose([row["ae_rate_0"], row["ae_rate_1"]],
                                [0.5 * row["demo_success_0"], 0.5 * row["demo_success_1"]])
     np.testing.assert_allclose(row["eps_1"], 0.2 * (1 - row["ae_rate_1"]))
     tr = make(tau=None)
-    row = tr.run_epoch()
+    row = tr.run_epoch()[0]
     assert np.isnan(row["ae_rate_0"]) and row["eps_0"] == 0.2 and row["sigma_1"] == 0.05
 
 
 def test_tests_do_not_touch_the_training_stream():
     tr = make()
     tr.run_epoch()
-    before = tr.rng.bit_generator.state
+    before = tr.runs[0].rng.bit_generator.state
     tr.test()
-    assert tr.rng.bit_generator.state == before
+    assert tr.runs[0].rng.bit_generator.state == before
 
 
 def test_same_seed_same_rows_and_resume_is_exact():
@@ -72,16 +76,68 @@ def test_same_seed_same_rows_and_resume_is_exact():
         buf = io.BytesIO()
         torch.save(b.state_dict(), buf)
         buf.seek(0)
-        torch.manual_seed(999)  # disturb the global stream: the checkpoint must restore it
+        torch.manual_seed(999)  # disturb the global stream: nothing may depend on it
         c = make(agent, seed=3)
         c.load_state_dict(torch.load(buf, weights_only=False))
         while not c.done():
             c.run_epoch()
-        assert strip(a.rows) == strip(c.rows)
+        assert strip(a.runs[0].rows) == strip(c.runs[0].rows)
         d = make(agent)
         while not d.done():
             d.run_epoch()
-        assert strip(a.rows) == strip(d.rows)
+        assert strip(a.runs[0].rows) == strip(d.runs[0].rows)
     e = make("ddpg", seed=4)
     e.run_epoch()
-    assert strip(e.rows) != strip(a.rows[:1])
+    assert strip(e.runs[0].rows) != strip(a.runs[0].rows[:1])
+
+
+# ------------------------------------------------------------------------------- batches
+BATCH = [RunSpec(3, 0.5, 0.3), RunSpec(4, 0.0, None), RunSpec(3, 0.75, None), RunSpec(8, 1.0, 1.0)]
+BUDGET = LoopConfig(epochs=2, cycles=2, episodes_per_cycle=4, grad_steps_per_episode=3, test_episodes=3)
+
+
+def train(agent, specs, envs=None):
+    tr = Trainer(envs or [ENVS[agent]() for _ in specs], agent, agent_config(agent), BUDGET, specs)
+    while not tr.done():
+        tr.run_epoch()
+    return tr
+
+
+@pytest.mark.parametrize("agent", ["dqn", "ddpg", "sac"])
+def test_every_run_of_a_batch_equals_its_solo_run(agent):
+    batch = train(agent, BATCH)
+    for r, spec in enumerate(BATCH):
+        solo = train(agent, [spec])
+        assert strip(batch.runs[r].rows) == strip(solo.runs[0].rows), (agent, spec)
+    assert strip(batch.runs[0].rows) != strip(batch.runs[2].rows)  # runs differ from each other
+
+
+def test_runs_ending_early_do_not_stall_or_change_the_others():
+    # PointGrid episodes end on the goal cell at different steps in different runs
+    specs = BATCH[:2]
+    short = [PointGridEnv(max_episode_steps=4), PointGridEnv(max_episode_steps=12)]
+    batch = train("dqn", specs, envs=short)
+    alone = train("dqn", [specs[1]], envs=[PointGridEnv(max_episode_steps=12)])
+    assert strip(batch.runs[1].rows) == strip(alone.runs[0].rows)
+    assert batch.runs[0].env_steps < batch.runs[1].env_steps
+
+
+@pytest.mark.parametrize("agent", ["dqn", "sac"])
+def test_a_run_saved_from_one_batch_resumes_exactly_in_another(agent):
+    ref = train(agent, BATCH[:3])
+    first = Trainer([ENVS[agent]() for _ in BATCH[:3]], agent, agent_config(agent), BUDGET, BATCH[:3])
+    first.run_epoch()
+    buf = io.BytesIO()
+    torch.save(first.run_state(2), buf)
+    buf.seek(0)
+    # run 2 continues alone, then in a batch with a fresh run in front of it
+    again = Trainer([ENVS[agent]()], agent, agent_config(agent), BUDGET, [BATCH[2]])
+    again.load_run_state(0, torch.load(buf, weights_only=False))
+    while not again.done():
+        again.run_epoch()
+    assert strip(again.runs[0].rows) == strip(ref.runs[2].rows)
+
+
+def test_a_batch_needs_one_env_per_run():
+    with pytest.raises(ValueError, match="one env per run"):
+        Trainer([PointGridEnv()], "dqn", agent_config("dqn"), BUDGET, BATCH[:2])

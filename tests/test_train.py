@@ -39,6 +39,15 @@ def cli(*args):
     (["--task", "chestpush", "--agent", "sac", "--scale", "huge"], "unknown --scale"),
     (["--task", "chestpush", "--agent", "sac", "--device", "tpu"], "unknown --device"),
     (["--task", "chestpush", "--agent", "sac", "--threads", "0"], "--threads"),
+    (["--task", "chestpush", "--agent", "sac", "--seed", "-1"], "seed must be in [0, 4294967295]"),
+    (["--task", "chestpush", "--agent", "sac", "--seed", str(2**32)], "seed must be in [0, 4294967295]"),
+    (["--task", "chestpush", "--agent", "sac", "--seeds", "11,x"], "seed must be a whole number"),
+    (["--task", "chestpush", "--agent", "sac", "--seeds", "11,11"], "asked for twice"),
+    (["--task", "chestpush", "--agent", "sac", "--seeds", "11", "--seed", "3"], "cannot be combined"),
+    (["--task", "chestpush", "--agent", "sac", "--run", "eta=2,seed=1"], "eta must be in [0, 1]"),
+    (["--task", "chestpush", "--agent", "sac", "--run", "eta=0.5"], "seed=N is missing"),
+    (["--task", "chestpush", "--agent", "sac", "--run", "eta=0.5,sed=1"], "expected eta=E,tau=T,seed=N"),
+    (["--task", "chestpush", "--agent", "sac", "--eta", "0.5", "--run", "seed=1"], "inside each --run"),
 ])
 def test_bad_flags_fail_before_any_work(tmp_path, capsys, flags, msg):
     out = tmp_path / "run"
@@ -104,3 +113,57 @@ def test_determinism_and_resume_after_sigkill(tmp_path):
     assert pr.returncode == 0, text
     assert "resuming" in text
     assert read(c / "progress.csv") == ref
+
+
+# ------------------------------------------------------------------------------ batches
+MIXED = ["--run", "eta=0.5,tau=0.3,seed=11", "--run", "eta=0,seed=22", "--run", "eta=0.75,seed=11"]
+SOLO = [("eta0.5-tau0.3/seed11", ["--eta", "0.5", "--tau", "0.3", "--seed", "11"]),
+        ("eta0-taunone/seed22", ["--eta", "0", "--seed", "22"]),
+        ("eta0.75-taunone/seed11", ["--eta", "0.75", "--seed", "11"])]
+
+
+@pytest.mark.parametrize("task,agent", [("pointgrid", "dqn"), ("pointreach", "ddpg"), ("pointreach", "sac")])
+def test_batched_runs_equal_their_solo_runs(tmp_path, task, agent):
+    common = ["--task", task, "--agent", agent, "--scale", "smoke", "--epochs", "3"]
+    assert main(["train", *common, *MIXED, "--out", str(tmp_path / "batch")]) == 0
+    for sub, flags in SOLO:
+        assert main(["train", *common, *flags, "--out", str(tmp_path / "solo" / sub)]) == 0
+        assert read(tmp_path / "batch" / sub / "progress.csv") == read(tmp_path / "solo" / sub / "progress.csv")
+        info = json.loads((tmp_path / "batch" / sub / "run.json").read_text())
+        solo = json.loads((tmp_path / "solo" / sub / "run.json").read_text())
+        assert info["identity"] == solo["identity"] and info["batch"]["size"] == 3
+
+
+def test_seeds_layout_and_finished_runs_are_skipped(tmp_path, capsys):
+    common = ["--task", "pointreach", "--agent", "ddpg", "--scale", "smoke", "--eta", "0.5"]
+    out = tmp_path / "v"
+    assert main(["train", *common, "--seeds", "1,2", "--out", str(out)]) == 0
+    assert (out / "seed1" / "progress.csv").exists() and (out / "seed2" / "progress.csv").exists()
+    before = (out / "seed1" / "progress.csv").read_text()
+    capsys.readouterr()
+    assert main(["train", *common, "--seeds", "1,2,3", "--out", str(out)]) == 0  # only seed 3 trains
+    text = capsys.readouterr().out
+    assert text.count("already finished") == 2
+    assert json.loads((out / "seed3" / "run.json").read_text())["batch"]["size"] == 1
+    assert (out / "seed1" / "progress.csv").read_text() == before
+
+
+def test_batch_resume_after_sigkill(tmp_path):
+    flags = ["--task", "pointreach", "--agent", "sac", "--scale", "smoke", "--epochs", "12", *MIXED]
+    ref, c = tmp_path / "ref", tmp_path / "c"
+    assert cli(*flags, "--out", str(ref)).wait(180) == 0
+    pc = cli(*flags, "--out", str(c))
+    partial = c / SOLO[2][0] / "progress.partial.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if partial.exists() and len(partial.read_text().splitlines()) >= 1 + 3:
+            break
+        time.sleep(0.05)
+    pc.send_signal(signal.SIGKILL)
+    pc.wait(30)
+    assert not any((c / sub / "progress.csv").exists() for sub, _ in SOLO)
+    pr = cli(*flags, "--out", str(c))
+    text = pr.communicate(timeout=180)[0]
+    assert pr.returncode == 0 and "resuming 3 run(s)" in text, text
+    for sub, _ in SOLO:
+        assert read(c / sub / "progress.csv") == read(ref / sub / "progress.csv")
