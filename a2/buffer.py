@@ -5,13 +5,16 @@ A *segment* is one stored episode (a demonstrated episode yields several, see
 
     obs      (L+1, obs_dim)   states s_0 .. s_L
     ag       (L+1, goal_dim)  achieved goals of those states
-    goal     (L, goal_dim)    desired goal of transition t (the goal its reward is judged on)
-    action   (L, ...)         actions
+    goal         (L, goal_dim)  desired goal of transition t as the agent saw it in s_t
+    reward_goal  (L, goal_dim)  the same subgoal rebuilt from s_{t+1}, the reward's goal
+                                (optional; defaults to ``goal``; see ``a2.demo``)
+    action       (L, ...)       actions
 
 HER rule (exact): transition t has ``m_t = L - 1 - t`` *later* transitions t' = t+1..L-1.
 It gets ``min(k, m_t)`` relabelled copies, their goals the achieved goals ``ag[t'+1]``
-(the state each later transition reached) of distinct t' drawn uniformly without
-replacement. So the last transition gets none and the k-th-from-last gets k-1, etc.
+(the state each later transition reached, a goal every entry of which is constrained,
+so it is both the stored goal and the reward goal) of distinct t' drawn uniformly
+without replacement. So the last transition gets none and the k-th-from-last gets k-1, etc.
 Every copy is stored *in addition* to the original. Rewards and masks of originals and
 copies come from the env's own ``compute_reward`` (never a hard-coded threshold);
 mask = 1 - achieved ("terminate on achieve").
@@ -57,9 +60,11 @@ def her_transitions(seg: dict[str, np.ndarray], reward_fn: RewardFn, k: int,
     L = len(seg["action"])
     t_rel, t_fut = her_future_pairs(L, k, rng)
     idx = np.concatenate([np.arange(L), t_rel])
-    goal = np.concatenate([seg["goal"], seg["ag"][t_fut + 1]]).astype(np.float32)
+    relabelled = seg["ag"][t_fut + 1]
+    goal = np.concatenate([seg["goal"], relabelled]).astype(np.float32)
+    reward_goal = np.concatenate([seg.get("reward_goal", seg["goal"]), relabelled])
     next_ag = seg["ag"][idx + 1]
-    reward, mask = reward_and_mask(reward_fn, next_ag, goal)
+    reward, mask = reward_and_mask(reward_fn, next_ag, reward_goal)
     return {
         "obs": seg["obs"][idx].astype(np.float32),
         "next_obs": seg["obs"][idx + 1].astype(np.float32),

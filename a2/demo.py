@@ -8,11 +8,15 @@ is relabelled with subgoal ``j+1``; (3) the episode goes on with ``j+1``. At the
 episode so far (all transitions) is kept with the last active subgoal. Each kept copy is
 one *segment*, stored as its own episode (HER runs per segment).
 
-Relabelling uses per-step goal vectors: transition ``t`` labelled with subgoal ``i``
-gets ``info["subgoal_goals"][i]`` of the step that produced ``s_{t+1}`` (the env builds
-the entries a subgoal ignores from the current state, so the goal matches the state its
-reward is judged on). Rewards and masks are recomputed by the env's ``compute_reward``
-when the segment is stored (``a2.buffer``).
+Relabelling uses per-step goal vectors, two per transition (the rule of the goal-env
+contract, ``a2.envs.goal_env``): transition ``t`` (``s_t -> s_{t+1}``) labelled with
+subgoal ``i`` gets as its *goal* ``subgoal_goals[i]`` built from ``s_t``, exactly the goal
+vector the agent saw when it acted in ``s_t``, and as its *reward goal* the same subgoal
+built from ``s_{t+1}``, the state its reward is judged on. The two differ only in the
+entries the subgoal does not constrain (copied from the state), so the network never
+trains on goals that carry the next state, and the reward (one L2 norm over the whole
+goal vector, ``compute_reward(ag_{t+1}, reward_goal)``) ignores unconstrained entries.
+Rewards and masks are recomputed when the segment is stored (``a2.buffer``).
 """
 
 from __future__ import annotations
@@ -40,7 +44,8 @@ class EpisodeRecorder:
         self.obs = [np.asarray(obs["observation"], np.float32)]
         self.ag = [np.asarray(obs["achieved_goal"], np.float32)]
         self.actions: list[np.ndarray] = []
-        self.next_subgoal_goals: list[np.ndarray] = []
+        self.subgoal_goals = [np.asarray(subgoal_goals, np.float32)]
+        """Goal vectors of every subgoal built from s_0 .. s_L (L + 1 entries)."""
         self.switches: list[tuple[int, int]] = []
 
     def __len__(self) -> int:
@@ -50,7 +55,7 @@ class EpisodeRecorder:
         self.actions.append(np.asarray(action))
         self.obs.append(np.asarray(next_obs["observation"], np.float32))
         self.ag.append(np.asarray(next_obs["achieved_goal"], np.float32))
-        self.next_subgoal_goals.append(np.asarray(subgoal_goals, np.float32))
+        self.subgoal_goals.append(np.asarray(subgoal_goals, np.float32))
 
     def switch(self, old_label: int) -> None:
         """Subgoal ``old_label`` was achieved by the last recorded transition."""
@@ -61,9 +66,10 @@ class EpisodeRecorder:
         if not self.actions:
             return []
         obs, ag = np.stack(self.obs), np.stack(self.ag)
-        act, sg = np.stack(self.actions), np.stack(self.next_subgoal_goals)
+        act, sg = np.stack(self.actions), np.stack(self.subgoal_goals)
         out = []
         for end, label in demo_segments(len(self.actions), self.switches, last_label):
             out.append({"obs": obs[: end + 1], "ag": ag[: end + 1], "action": act[:end],
-                        "goal": sg[:end, label], "label": np.int64(label)})
+                        "goal": sg[:end, label], "reward_goal": sg[1: end + 1, label],
+                        "label": np.int64(label)})
         return out

@@ -103,3 +103,12 @@ def test_fifo_buffer_wraps_and_samples():
 def test_empty_buffer_sample_errors():
     with pytest.raises(ValueError, match="empty"):
         ReplayBuffer(4, 1, 1, ()).sample(2, np.random.default_rng(0))
+
+
+def test_originals_keep_the_acting_goal_and_are_rewarded_on_the_reward_goal():
+    seg = segment(3)
+    seg["goal"] = np.array([[0.0], [1.0], [2.0]], np.float32)  # built from s_t
+    seg["reward_goal"] = np.array([[1.0], [2.0], [3.0]], np.float32)  # built from s_{t+1}
+    out = her_transitions(seg, Thresh(0.1), 0, np.random.default_rng(0))
+    np.testing.assert_array_equal(out["goal"][:, 0], [0, 1, 2])  # the network's input
+    np.testing.assert_array_equal(out["reward"], [0, 0, 0])  # ag[t+1] == reward goal

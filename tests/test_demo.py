@@ -48,7 +48,7 @@ def trainer_with(actions, eta=1.0, tau=None, T=12):
     tr.agent = Script(actions)
     stored = []
     tr.runs[0].buffer.store_segment = lambda seg, fn, k, rng: stored.append(
-        {**seg, "reward": fn(seg["ag"][1:], seg["goal"])})
+        {**seg, "reward": fn(seg["ag"][1:], seg["reward_goal"])})
     return tr, stored
 
 
@@ -113,7 +113,7 @@ def test_exploration_parameter_follows_the_active_subgoal():
 
 def test_recorder_segments_hand_made():
     obs0 = {"observation": np.zeros(1), "achieved_goal": np.zeros(1)}
-    rec = EpisodeRecorder(obs0, np.zeros((3, 1)))
+    rec = EpisodeRecorder(obs0, np.array([[9], [19], [29]], np.float32))  # built from s_0
     for t in range(6):
         o = {"observation": np.array([t + 1.0]), "achieved_goal": np.array([t + 1.0])}
         rec.step(np.array([t]), o, np.array([[10 + t], [20 + t], [30 + t]], np.float32))
@@ -122,8 +122,32 @@ def test_recorder_segments_hand_made():
     segs = rec.segments(last_label=2)
     assert [len(s["action"]) for s in segs] == [2, 4, 6]
     assert [int(s["label"]) for s in segs] == [0, 1, 2]
-    # per-step goal vectors of the label's subgoal after each step
-    np.testing.assert_array_equal(segs[0]["goal"][:, 0], [10, 11])
-    np.testing.assert_array_equal(segs[1]["goal"][:, 0], [20, 21, 22, 23])
-    np.testing.assert_array_equal(segs[2]["goal"][:, 0], [30, 31, 32, 33, 34, 35])
+    # goal: the label's subgoal built from s_t (what the agent saw); reward goal: from s_{t+1}
+    np.testing.assert_array_equal(segs[0]["goal"][:, 0], [9, 10])
+    np.testing.assert_array_equal(segs[0]["reward_goal"][:, 0], [10, 11])
+    np.testing.assert_array_equal(segs[1]["goal"][:, 0], [19, 20, 21, 22])
+    np.testing.assert_array_equal(segs[1]["reward_goal"][:, 0], [20, 21, 22, 23])
+    np.testing.assert_array_equal(segs[2]["goal"][:, 0], [29, 30, 31, 32, 33, 34])
+    np.testing.assert_array_equal(segs[2]["reward_goal"][:, 0], [30, 31, 32, 33, 34, 35])
     assert len(segs[2]["obs"]) == 7
+
+
+def test_robot_transitions_store_the_goal_the_agent_acted_on():
+    # ChestPush's final goal leaves the gripper free: its entries follow the state. The stored
+    # goal of transition t must be the desired goal the agent saw in s_t, and the reward must
+    # come from the goal rebuilt from s_{t+1} (unconstrained entries equal, never counted).
+    from a2.envs import make
+
+    tr = Trainer.solo(make("chestpush"), "ddpg", agent_config("ddpg"),
+                      LoopConfig(epochs=1, cycles=1, episodes_per_cycle=1, grad_steps_per_episode=0,
+                                 test_episodes=0), seed=0)
+    seen, stored = [], []
+    act = tr.agent.act
+    tr.agent.act = lambda obs, goal, runs, explore, rngs: (seen.append(goal[0].copy()),
+                                                          act(obs, goal, runs, explore, rngs))[1]
+    tr.runs[0].buffer.store_segment = lambda seg, fn, k, rng: stored.append(seg)
+    rollout(tr, None, True, True)
+    (seg,) = stored
+    np.testing.assert_array_equal(seg["goal"], np.stack(seen))
+    np.testing.assert_array_equal(seg["reward_goal"][:, 4:7], seg["ag"][1:, 4:7])  # gripper of s_{t+1}
+    assert not np.array_equal(seg["goal"][:, 4:7], seg["reward_goal"][:, 4:7])

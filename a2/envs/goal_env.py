@@ -15,6 +15,10 @@ Goals and subgoals
     *is* the final goal of the task. ``goal_index`` says which one is active.
     The goal vector of a subgoal is rebuilt from the current state at every step: the
     entries a subgoal does not care about are copied from ``achieved_goal``.
+    Learning uses one rule for these vectors: a transition ``s_t -> s_{t+1}`` is stored
+    with the goal built from ``s_t`` (what the agent saw when it acted) and rewarded with
+    the goal built from ``s_{t+1}`` (so the unconstrained entries never count); see
+    ``a2.demo``.
     ``set_goal_index(i)`` makes subgoal ``i`` the desired goal (returns the new
     observation dict); ``reset(options={"goal_index": i})`` does the same at reset.
     Without it, reset activates the final goal.
