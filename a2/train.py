@@ -267,6 +267,13 @@ def versions() -> dict[str, str]:
     return out
 
 
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far, in MB (Linux reports KiB)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def fmt(v: Any) -> str:
     if isinstance(v, float):
         return "" if math.isnan(v) else repr(v)
@@ -377,7 +384,12 @@ def _run(args: argparse.Namespace) -> int:
                                            indent=2) + "\n")
         atomic_write(f.partial, rows_to_csv(trainer.runs[r].rows))
     train_batch(trainer, todo, loop_cfg)
+    peak = peak_rss_mb()
     for f in todo:
+        info = json.loads(f.runjson.read_text())
+        info["finished"] = {"wall_s": trainer.runs[0].wall_s, "peak_rss_mb_process": peak,
+                            "peak_rss_mb_per_run": peak / len(todo)}
+        atomic_write(f.runjson, json.dumps(info, indent=2) + "\n")
         os.replace(f.partial, f.progress)
         if not args.keep_checkpoint:
             f.ckpt.unlink(missing_ok=True)

@@ -21,6 +21,13 @@ smoothing_window: 5
 # train nothing new for the figures, and mark curves with their number of seeds.
 allow_partial: false
 
+# How training runs are grouped into jobs. Each job trains its runs as one batch
+# (a2 train --seeds / --run: one stacked network computation for all of them, every run
+# still identical to its solo run): variant = all seeds of one task/agent/variant,
+# panel = all runs of a panel, none = one run per job. Only runs that are not finished
+# yet are grouped, so adding a seed later trains just the new runs.
+batch: variant
+
 # Dashed ceiling line = success share of the scripted solver (a2 ceiling).
 ceiling: true
 ceiling_episodes: {paper: 200, quick: 30, smoke: 2}

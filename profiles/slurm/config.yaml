@@ -2,8 +2,9 @@
 #   snakemake --profile profiles/slurm                 # paper scale, 255 runs
 #   snakemake --profile profiles/slurm --config scale=quick
 # Fill in your account/partition below (or pass --default-resources slurm_account=...).
-# The train rule asks for 1 CPU, mem_mb_train and a runtime from config/cost_table.csv
-# (seconds_per_run x runtime_safety + 5 min; default_runtime_min where the table has no row).
+# Each training job (one batch of runs, config key `batch`) asks for 1 CPU, mem_mb_train
+# per run and the sum of its runs' runtimes from config/cost_table.csv (seconds_per_run
+# x runtime_safety + 5 min; default_runtime_min where the table has no row).
 executor: slurm
 jobs: 300                    # concurrent SLURM jobs
 rerun-incomplete: true       # an interrupted run resumes from its checkpoint
@@ -18,8 +19,6 @@ default-resources:
   runtime: 30
   cpus_per_task: 1
 set-resources:
-  train:
-    cpus_per_task: 1
   ceiling:
     runtime: 60
 # Cheap rules (aggregation, plots, stats, claims, cost, sheet) are `localrules` in the

@@ -52,7 +52,7 @@ def snakemake(workdir: Path, *args: str, timeout: float = 600, check: bool = Tru
 
 
 def job_counts(output: str) -> dict[str, int]:
-    """Parse the 'Job stats' table of a (dry) run."""
+    """Parse the 'Job stats' table of a (dry) run; the batch rules train_* count as 'train'."""
     counts, in_table = {}, False
     for line in output.splitlines():
         parts = line.split()
@@ -61,7 +61,8 @@ def job_counts(output: str) -> dict[str, int]:
             continue
         if in_table:
             if len(parts) == 2 and parts[1].isdigit():
-                counts[parts[0]] = int(parts[1])
+                name = "train" if parts[0].startswith("train_") else parts[0]  # one rule per batch
+                counts[name] = counts.get(name, 0) + int(parts[1])
             elif parts and not set(parts[0]) <= set("-"):
                 break
     return counts
@@ -88,10 +89,6 @@ def write_run(root: Path, scale: str, run: figspec.Run, variant: figspec.Variant
         lines.append(f"{e},{e * 800},{e * 640},{e * 1.5:.2f},{y[e - 1]:.4f},0.5,0.5")
     (d / "progress.csv").write_text("\n".join(lines) + "\n")
     (d / "run.json").write_text(json.dumps({"task": run.task, "agent": run.agent, "seed": run.seed}))
-    bench = root / f"results/{scale}/benchmarks/train/{run.stem()}.tsv"
-    bench.parent.mkdir(parents=True, exist_ok=True)
-    bench.write_text("s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
-                     f"{epochs * 1.5:.2f}\t0:00:10\t300.0\t900.0\t280.0\t290.0\t0\t0\t90\t{epochs * 1.4:.2f}\n")
 
 
 def write_synthetic(root: Path, scale: str, seeds, epochs: int = 12, skip=(), ceilings: bool = True) -> list:
@@ -132,21 +129,37 @@ FAKE_A2 = '''#!{python}
 import argparse, json, os, sys, zlib
 p = argparse.ArgumentParser()
 p.add_argument("command")
-for a in ("--task", "--agent", "--eta", "--tau", "--seed", "--scale", "--out", "--episodes", "--threads"):
+for a in ("--task", "--agent", "--eta", "--tau", "--seed", "--seeds", "--scale", "--out", "--episodes", "--threads"):
     p.add_argument(a)
+p.add_argument("--run", action="append")
 a = p.parse_args()
-if a.command == "train":
-    os.makedirs(a.out, exist_ok=True)
-    h = zlib.crc32(f"{{a.task}}{{a.agent}}{{a.eta}}{{a.tau}}{{a.seed}}".encode()) % 100 / 1000
+
+
+def one(out, eta, tau, seed):
+    os.makedirs(out, exist_ok=True)
+    h = zlib.crc32(f"{{a.task}}{{a.agent}}{{eta}}{{tau}}{{seed}}".encode()) % 100 / 1000
     rows = ["epoch,env_steps,grad_steps,wall_s,test_success"]
     for e in range(1, 5):
-        rows.append(f"{{e}},{{100 * e}},{{10 * e}},0.1,{{min(1.0, float(a.eta) * e / 4 + h):.4f}}")
-    with open(os.path.join(a.out, "checkpoint.pt"), "w") as fh:
+        rows.append(f"{{e}},{{100 * e}},{{10 * e}},0.1,{{min(1.0, float(eta) * e / 4 + h):.4f}}")
+    with open(os.path.join(out, "checkpoint.pt"), "w") as fh:
         fh.write("resume state")
-    with open(os.path.join(a.out, "progress.csv"), "w") as fh:
+    with open(os.path.join(out, "progress.csv"), "w") as fh:
         fh.write("\\n".join(rows) + "\\n")
-    with open(os.path.join(a.out, "run.json"), "w") as fh:
-        json.dump(vars(a), fh)
+    with open(os.path.join(out, "run.json"), "w") as fh:
+        json.dump({{"task": a.task, "agent": a.agent, "eta": eta, "tau": tau, "seed": seed}}, fh)
+
+
+if a.command == "train":
+    if a.run:
+        for spec in a.run:
+            kv = dict(part.split("=") for part in spec.split(","))
+            one(os.path.join(a.out, f"eta{{kv['eta']}}-tau{{kv.get('tau', 'none')}}", f"seed{{kv['seed']}}"),
+                kv["eta"], kv.get("tau", "none"), kv["seed"])
+    elif a.seeds:
+        for s in a.seeds.split(","):
+            one(os.path.join(a.out, f"seed{{s}}"), a.eta, a.tau or "none", s)
+    else:
+        one(a.out, a.eta, a.tau or "none", a.seed)
 elif a.command == "ceiling":
     with open(a.out, "w") as fh:
         json.dump({{"task": a.task, "episodes": int(a.episodes), "seed": int(a.seed), "solver_success": 0.9,

@@ -1,5 +1,7 @@
 """Aggregation, plots, statistics, claims and cost table on synthetic progress files."""
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -137,9 +139,14 @@ def test_verdict_rules():
 
 def test_cost_table(tree, spec):
     runs = write_synthetic(tree, "smoke", [11], epochs=4)
-    bench = [(r.task, r.agent, str(tree / f"results/smoke/benchmarks/train/{r.stem()}.tsv")) for r in runs]
-    measured = cost.measured(bench, threads=1)
-    assert len(measured) == 51 and measured.seconds.gt(0).all()
+    done = [(r.task, r.agent, str(tree / r.progress("smoke"))) for r in runs]
+    measured = cost.measured(done, threads=1)
+    assert len(measured) == 51 and np.allclose(measured.seconds, 4 * 1.5)  # last wall_s, batch of 1
+    # a run trained in a batch of 3 is charged a third of the batch's wall time
+    info = tree / runs[0].dir("smoke") / "run.json"
+    info.write_text(json.dumps({"batch": {"size": 3}, "finished": {"peak_rss_mb_per_run": 250.0}}))
+    one = cost.measured(done[:1], threads=1)
+    assert one.seconds.iloc[0] == pytest.approx(2.0) and one.max_rss_mb.iloc[0] == 250.0
     table = {(t, a, "paper"): {"seconds_per_run": 3600.0} for t, a in {(r.task, r.agent) for r in runs}}
     df, totals = cost.cost_tables(runs, "smoke", measured, table, 1)
     assert totals["paper_core_hours_table"] == pytest.approx(51.0)

@@ -34,7 +34,7 @@ def test_variant_colours_are_one_per_variant(spec):
 def test_default_dry_run_plans_255_training_runs(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE)
     counts = job_counts(proc.stdout)
-    assert counts["train"] == 255
+    assert counts["train"] == 51  # batch: variant -> one job per task/agent/variant, 5 seeds each
     assert counts["plot_panel"] == 15 and counts["plot_figure"] == 2
     assert "255 training runs planned" in proc.stderr
     assert "--config scale=quick" in proc.stderr  # paper scale suggests a first look
@@ -94,9 +94,9 @@ def test_restyling_never_retrains(workdir, fake_a2):
 def test_partial_mode_trains_nothing_new(workdir, fake_a2):
     cfg = ("--config", "scale=smoke", "seeds=[11,22]")
     snakemake(workdir, "-j2", *NO_PROFILE, "results/smoke/runs/griddoorkey15-dqn/eta0-taunone/seed11/progress.csv",
-              *cfg)
+              *cfg, "batch=none")  # one run alone (in a batch its group's seeds would come along)
     strict = job_counts(snakemake(workdir, "-n", *NO_PROFILE, "fig4a", *cfg).stdout)
-    assert strict["train"] == 5
+    assert strict["train"] == 3  # vanilla {22}, AD {11, 22}, ADAE {11, 22}
     partial = job_counts(snakemake(workdir, "-n", *NO_PROFILE, "fig4a", *cfg[:-1], "seeds=[11,22]",
                                    "allow_partial=true").stdout)
     assert partial.get("train", 0) == 0 and partial["plot_panel"] == 1
@@ -132,4 +132,27 @@ def test_profiles_parse():
     default = yaml.safe_load((root / "profiles/default/config.yaml").read_text())
     assert default["cores"] == 2 and default["rerun-incomplete"] is True
     slurm = yaml.safe_load((root / "profiles/slurm/config.yaml").read_text())
-    assert slurm["executor"] == "slurm" and "train" in slurm["set-resources"]
+    assert slurm["executor"] == "slurm" and slurm["default-resources"]["cpus_per_task"] == 1
+
+
+def test_batch_modes_and_adding_a_seed_trains_only_the_new_runs(workdir, fake_a2):
+    cfg = ("--config", "scale=smoke")
+    for mode, jobs in (("variant", 3), ("panel", 1), ("none", 6)):
+        proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", *cfg, "seeds=[11,22]", f"batch={mode}")
+        assert job_counts(proc.stdout)["train"] == jobs, mode
+    snakemake(workdir, "-j2", *NO_PROFILE, "fig4a", *cfg, "seeds=[11,22]")
+    runs = workdir / "results/smoke/runs/griddoorkey15-dqn"
+    before = {p: p.stat().st_mtime_ns for p in runs.glob("*/seed*/progress.csv")}
+    assert len(before) == 6
+    proc = snakemake(workdir, "-j2", "-p", *NO_PROFILE, "fig4a", *cfg, "seeds=[11,22,33]")
+    out = proc.stdout + proc.stderr
+    assert job_counts(out)["train"] == 3 and "--seeds" not in out  # three batches of one run
+    assert all(p.stat().st_mtime_ns == t for p, t in before.items())  # finished runs untouched
+    assert len(list(runs.glob("*/seed33/progress.csv"))) == 3
+
+
+def test_a_batch_job_trains_all_its_runs_with_one_command(workdir, fake_a2):
+    proc = snakemake(workdir, "-n", "-p", *NO_PROFILE, "fig4a", "--config", "scale=smoke", "seeds=[11,22]")
+    out = proc.stdout
+    assert "--eta 0.75 --tau 0.3 --seeds 11,22 --scale smoke" in out
+    assert "--out results/smoke/runs/griddoorkey15-dqn/eta0.75-tau0.3 " in out

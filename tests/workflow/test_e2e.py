@@ -37,7 +37,8 @@ def test_smoke_scale_runs_the_whole_dag(tmp_path):
     proc = snakemake(wd, "-j2", "--config", "scale=smoke", f"seeds={seeds}", timeout=1800)
     wall = time.monotonic() - start
     print(f"smoke end-to-end with seeds {SEEDS}: {wall:.0f} s")
-    assert job_counts(proc.stdout + proc.stderr).get("train") == len(spec.runs(SEEDS))
+    groups = figspec.train_groups(spec, spec.runs(SEEDS), "variant")
+    assert job_counts(proc.stdout + proc.stderr).get("train") == len(groups)
 
     for fid in [p.id for p in spec.panels] + spec.figure_ids():
         for ext in ("pdf", "png"):

@@ -49,8 +49,7 @@ rule evaluate_claims:
 rule tabulate_cost:
     """Core-hours per task x agent: measured here, estimated for every scale."""
     input:
-        bench=lambda wc: ([b for b in bench_files(wc.scale) if Path(b).exists()]
-                          if config["allow_partial"] else bench_files(wc.scale)),
+        progress=lambda wc: run_inputs(wc.scale, RUNS),
         table=["config/cost_table.csv"] if COST_TABLE_PATH.exists() else [],
     output:
         csv="results/{scale}/cost.csv",
@@ -59,7 +58,6 @@ rule tabulate_cost:
         "results/{scale}/logs/cost.log",
     params:
         runs=[(r.task, r.agent, r.eta, r.tau, r.seed) for r in RUNS],
-        bench=lambda wc: bench_files(wc.scale),
         threads=config["train_threads"],
     threads: 1
     resources:

@@ -91,14 +91,10 @@ if workflow.is_main_process:
 # -- resources and paths --------------------------------------------------------
 
 
-def train_runtime(wildcards):
-    """Minutes for one run: cost-table seconds_per_run x runtime_safety + 5 (or the default)."""
-    return figspec.runtime_minutes(wildcards.task, wildcards.agent, wildcards.scale, COST_TABLE,
-                                   config["runtime_safety"], config["default_runtime_min"])
-
-
-def bench_files(scale):
-    return [f"results/{scale}/benchmarks/train/{r.stem()}.tsv" for r in RUNS]
+def train_runtime_of(task, agent, scale):
+    """Minutes for one solo run: cost-table seconds_per_run x runtime_safety + 5 (or the default)."""
+    return figspec.runtime_minutes(task, agent, scale, COST_TABLE, config["runtime_safety"],
+                                   config["default_runtime_min"])
 
 
 def panel_runs(panel_id):

@@ -1,33 +1,53 @@
 # Training runs and the scripted-solver ceiling.
 #
-# Only progress.csv and run.json are declared: the trainer writes them
-# atomically at the very end, so Snakemake never sees (nor deletes) the
-# resume files progress.partial.csv / checkpoint.pt, and rerunning an
-# interrupted job resumes it. The rule has no inputs and its shell command
-# must stay byte-for-byte stable: Snakemake's code trigger compares it, and a
-# change would schedule all runs again. Retrain on purpose with
-# --forcerun train (or by deleting a run directory).
+# Training is grouped into batches (config key `batch`): one job runs one
+# `a2 train --seeds/--run` process for several runs of a task and agent, which
+# computes their gradient steps as one stacked computation; each run is still
+# byte-for-byte its solo run, in its own folder. The groups are formed at plan
+# time from the runs that are not finished yet, so adding a seed later trains
+# only the new runs, and a finished run is never an output of a job (Snakemake
+# would otherwise delete it before rerunning the group).
+#
+# Only progress.csv and run.json are declared: the trainer writes progress.csv
+# atomically at the very end, so Snakemake never sees (nor deletes) the resume
+# files progress.partial.csv / checkpoint.pt, and rerunning an interrupted job
+# resumes it. The rules have no inputs. Retrain a run on purpose by deleting its
+# run directory.
+
+TRAIN_GROUPS = figspec.train_groups(SPEC, [r for r in RUNS if not Path(r.progress(SCALE)).exists()],
+                                    config["batch"])
 
 
-rule train:
-    output:
-        progress="results/{scale}/runs/{task}-{agent}/eta{eta}-tau{tau}/seed{seed}/progress.csv",
-        run="results/{scale}/runs/{task}-{agent}/eta{eta}-tau{tau}/seed{seed}/run.json",
-    log:
-        "results/{scale}/logs/train/{task}-{agent}-eta{eta}-tau{tau}-seed{seed}.log",
-    benchmark:
-        "results/{scale}/benchmarks/train/{task}-{agent}-eta{eta}-tau{tau}-seed{seed}.tsv"
-    params:
-        out="results/{scale}/runs/{task}-{agent}/eta{eta}-tau{tau}/seed{seed}",
-        tau=lambda wc: "" if wc.tau == "none" else f"--tau {wc.tau}",
-    threads: config["train_threads"]
-    resources:
-        runtime=train_runtime,
-        mem_mb=config["mem_mb_train"],
-    shell:
-        "OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} "
-        "a2 train --task {wildcards.task} --agent {wildcards.agent} --eta {wildcards.eta} {params.tau} "
-        "--seed {wildcards.seed} --scale {wildcards.scale} --threads {threads} --out {params.out} >> {log} 2>&1"
+def _group_runtime(group):
+    """Minutes for a group: the sum of its runs' solo estimates (batching only shortens it)."""
+    return sum(train_runtime_of(r.task, r.agent, SCALE) for r in group.runs)
+
+
+for _g in TRAIN_GROUPS:
+
+    rule:
+        name:
+            _g.name
+        output:
+            progress=[r.progress(SCALE) for r in _g.runs],
+            run=[f"{r.dir(SCALE)}/run.json" for r in _g.runs],
+        log:
+            f"results/{SCALE}/logs/train/{_g.stem}.log",
+        benchmark:
+            f"results/{SCALE}/benchmarks/train/{_g.stem}.tsv"
+        params:
+            out=_g.out_dir(SCALE),
+            runs=_g.run_flags(),
+            task=_g.task,
+            agent=_g.agent,
+        threads: config["train_threads"]
+        resources:
+            runtime=_group_runtime(_g),
+            mem_mb=config["mem_mb_train"] * len(_g.runs),
+        shell:
+            "OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} "
+            "a2 train --task {params.task} --agent {params.agent} {params.runs} "
+            f"--scale {SCALE} " "--threads {threads} --out {params.out} >> {log} 2>&1"
 
 
 rule ceiling:

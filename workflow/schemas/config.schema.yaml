@@ -25,6 +25,10 @@ properties:
   allow_partial:
     type: boolean
     default: false
+  batch:
+    description: "how training runs are grouped into one a2 train process (a batch): variant = all seeds of one task/agent/variant, panel = all runs of a panel, none = one run per job"
+    enum: [variant, panel, none]
+    default: variant
   ceiling:
     type: boolean
     default: true

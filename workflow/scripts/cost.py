@@ -1,9 +1,14 @@
 """Compute-cost table (rule cost): core-hours per task x agent, measured at the scale that
-ran (Snakemake benchmark files of the train rule) and estimated for every scale from
-config/cost_table.csv (the core engineer's benchmark), with the projected paper-scale total.
+ran and estimated for every scale from config/cost_table.csv (the core engineer's
+benchmark), with the projected paper-scale total.
+
+Measured per run: the last ``wall_s`` of its progress.csv (the wall time of the batch it
+was trained in) x threads / the batch's size (run.json ``batch.size``), i.e. the run's
+share of the batch's core time; peak memory likewise from run.json where recorded.
 """
 
 
+import json
 import sys
 from pathlib import Path
 
@@ -13,16 +18,19 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import figspec  # noqa: E402
 
 
-def measured(bench_files: list[tuple[str, str, str]], threads: int) -> pd.DataFrame:
-    """(task, agent, path) of benchmark TSVs -> per-run wall seconds and core-hours."""
+def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.DataFrame:
+    """(task, agent, progress.csv path) of finished runs -> per-run core seconds and memory."""
     rows = []
-    for task, agent, path in bench_files:
-        b = pd.read_csv(path, sep="\t")
-        if b.empty:
+    for task, agent, path in progress_files:
+        p = pd.read_csv(path)
+        if p.empty or "wall_s" not in p:
             continue
-        rows.append(dict(task=task, agent=agent, seconds=float(b["s"].iloc[-1]),
-                         max_rss_mb=float(pd.to_numeric(b.get("max_rss", pd.Series([float("nan")])),
-                                                        errors="coerce").iloc[-1])))
+        info_path = Path(path).with_name("run.json")
+        info = json.loads(info_path.read_text()) if info_path.exists() else {}
+        size = int((info.get("batch") or {}).get("size", 1))
+        rss = (info.get("finished") or {}).get("peak_rss_mb_per_run", float("nan"))
+        rows.append(dict(task=task, agent=agent, seconds=float(p["wall_s"].iloc[-1]) / size,
+                         max_rss_mb=float(rss)))
     df = pd.DataFrame(rows, columns=["task", "agent", "seconds", "max_rss_mb"])
     df["core_hours"] = df["seconds"] * threads / 3600.0
     return df
@@ -59,7 +67,7 @@ def markdown(df: pd.DataFrame, totals: dict, scale: str, have_table: bool) -> st
         return "-" if pd.isna(x) else f"{x:,.{nd}f}"
 
     out = [f"# Compute cost ({scale} scale measured; all scales estimated)", "",
-           "Measured = the train rule's benchmark files of this scale (wall seconds x threads). "
+           "Measured = each finished run's share of its batch's wall time x threads (progress.csv, run.json). "
            "Estimated = seconds_per_run from config/cost_table.csv x runs in the grid.", ""]
     if not have_table:
         out += ["config/cost_table.csv is missing: estimates are unavailable.", ""]
@@ -80,16 +88,17 @@ def markdown(df: pd.DataFrame, totals: dict, scale: str, have_table: bool) -> st
 
 
 def _main(smk) -> None:
-    threads = int(smk.params.threads)
-    runs = [figspec.Run(*r) for r in smk.params.runs]
-    bench_files = [(r.task, r.agent, p) for r, p in zip(runs, smk.params.bench) if Path(p).exists()]
-    bench = measured(bench_files, threads)
-    table = figspec.read_cost_table(smk.input.table[0]) if smk.input.table else {}
-    df, totals = cost_tables(runs, smk.wildcards.scale, bench, table, threads)
-    df.to_csv(smk.output.csv, index=False, float_format="%.6g")
-    Path(smk.output.md).write_text(markdown(df, totals, smk.wildcards.scale, bool(table)))
     with open(smk.log[0], "w") as log:
-        print(f"{len(bench)} benchmark files; totals {totals}", file=log)
+        threads = int(smk.params.threads)
+        runs = [figspec.Run(*r) for r in smk.params.runs]
+        done = [(r.task, r.agent, r.progress(smk.wildcards.scale)) for r in runs
+                if Path(r.progress(smk.wildcards.scale)).exists()]
+        bench = measured(done, threads)
+        table = figspec.read_cost_table(smk.input.table[0]) if smk.input.table else {}
+        df, totals = cost_tables(runs, smk.wildcards.scale, bench, table, threads)
+        df.to_csv(smk.output.csv, index=False, float_format="%.6g")
+        Path(smk.output.md).write_text(markdown(df, totals, smk.wildcards.scale, bool(table)))
+        print(f"{len(bench)} finished runs measured; totals {totals}", file=log)
 
 
 if "snakemake" in globals():

@@ -74,6 +74,62 @@ class Run:
         return f"{self.task}-{self.agent}-eta{self.eta}-tau{self.tau}-seed{self.seed}"
 
 
+@dataclass(frozen=True)
+class TrainGroup:
+    """Runs of one task and agent trained together by one ``a2 train`` job (one batch)."""
+
+    task: str
+    agent: str
+    runs: tuple[Run, ...]
+    key: str
+    """What the runs share: a variant key (eta..-tau..), a panel id, or a run's own stem."""
+
+    @property
+    def name(self) -> str:
+        """A Snakemake rule name (an identifier)."""
+        return "train_" + "".join(c if c.isalnum() else "_" for c in f"{self.task}_{self.agent}_{self.key}")
+
+    @property
+    def stem(self) -> str:
+        return f"{self.task}-{self.agent}-{self.key}"
+
+    def out_dir(self, scale: str) -> str:
+        """``--out`` of the job: the variant folder (``--seeds``) or the task-agent folder (``--run``)."""
+        base = f"results/{scale}/runs/{self.task}-{self.agent}"
+        variants = {(r.eta, r.tau) for r in self.runs}
+        if len(variants) == 1 and len(self.runs) > 1:
+            eta, tau = next(iter(variants))
+            return f"{base}/eta{eta}-tau{tau}"
+        return base
+
+    def run_flags(self) -> str:
+        """The a2 train flags that select exactly these runs (matching ``out_dir``)."""
+        variants = {(r.eta, r.tau) for r in self.runs}
+        if len(variants) == 1 and len(self.runs) > 1:
+            eta, tau = next(iter(variants))
+            tau_flag = "" if tau == "none" else f" --tau {tau}"
+            return f"--eta {eta}{tau_flag} --seeds {','.join(str(r.seed) for r in self.runs)}"
+        return " ".join(f"--run eta={r.eta},tau={r.tau},seed={r.seed}" for r in self.runs)
+
+
+def train_groups(spec: "FigureSpec", runs: Iterable[Run], mode: str) -> list[TrainGroup]:
+    """Group ``runs`` into batches: ``variant``, ``panel`` (first panel that declares a run) or ``none``."""
+    runs = sorted(runs)
+    groups: dict[tuple[str, str, str], list[Run]] = {}
+    for r in runs:
+        if mode == "none":
+            key = f"eta{r.eta}-tau{r.tau}-seed{r.seed}"
+        elif mode == "variant":
+            key = f"eta{r.eta}-tau{r.tau}"
+        elif mode == "panel":
+            key = next(p.id for p in spec.panels if p.task == r.task and p.agent == r.agent
+                       and any(num(v.eta) == r.eta and num(v.tau) == r.tau for v in p.variants))
+        else:
+            raise ValueError(f"unknown batch mode {mode!r}; choose variant, panel or none")
+        groups.setdefault((r.task, r.agent, key), []).append(r)
+    return [TrainGroup(t, a, tuple(rs), k) for (t, a, k), rs in sorted(groups.items())]
+
+
 @dataclass
 class FigureSpec:
     variants: dict[str, Variant]
