@@ -3,7 +3,9 @@
 For each agent: (a) our ``agent.update(batch)`` on a numpy replay batch (normalisation,
 tensor conversion, losses, optimiser steps, polyak) vs (b) a bare-torch loop written
 here from scratch that does the same maths on the same network sizes with pre-made
-tensors (no normalisation, no bookkeeping). Goal: ratio (a)/(b) <= 1.15. Also the time
+tensors (no normalisation, no bookkeeping), both with torch's fused Adam, the fastest
+plain-torch optimiser on CPU. Ours is the batch-of-one of the stacked networks
+(``a2.nets``). Goal: ratio (a)/(b) <= 1.15. Also the time
 of one acting call through the numpy path vs through torch. Times are process CPU time
 (``time.process_time``), so other jobs on a shared box disturb them less than wall time.
 
@@ -44,7 +46,7 @@ def bare_step_factory(name, in_dim, act_dim, n_actions, cfg, b):
     if name == "dqn":
         q = mlp(in_dim, cfg.hidden, n_actions)
         qt = copy.deepcopy(q)
-        opt = torch.optim.Adam(q.parameters(), lr=cfg.lr)
+        opt = torch.optim.Adam(q.parameters(), lr=cfg.lr, fused=True)
         a = torch.randint(0, n_actions, (b, 1))
 
         def step():
@@ -61,11 +63,11 @@ def bare_step_factory(name, in_dim, act_dim, n_actions, cfg, b):
     q1, q2 = mlp(in_dim + act_dim, cfg.hidden, 1), mlp(in_dim + act_dim, cfg.hidden, 1)
     critic = nn.ModuleList([q1, q2])
     ct = copy.deepcopy(critic)
-    copt = torch.optim.Adam(critic.parameters(), lr=cfg.lr)
+    copt = torch.optim.Adam(critic.parameters(), lr=cfg.lr, fused=True)
     if name == "ddpg":
         pi = nn.Sequential(mlp(in_dim, cfg.hidden, act_dim), nn.Tanh())
         pit = copy.deepcopy(pi)
-        aopt = torch.optim.Adam(pi.parameters(), lr=cfg.lr)
+        aopt = torch.optim.Adam(pi.parameters(), lr=cfg.lr, fused=True)
 
         def step():
             with torch.no_grad():
@@ -87,9 +89,9 @@ def bare_step_factory(name, in_dim, act_dim, n_actions, cfg, b):
                 torch._foreach_lerp_(list(pit.parameters()), list(pi.parameters()), p)
         return step
     pi = mlp(in_dim, cfg.hidden, 2 * act_dim)
-    aopt = torch.optim.Adam(pi.parameters(), lr=cfg.lr)
+    aopt = torch.optim.Adam(pi.parameters(), lr=cfg.lr, fused=True)
     log_alpha = torch.zeros((), requires_grad=True)
-    alopt = torch.optim.Adam([log_alpha], lr=cfg.lr)
+    alopt = torch.optim.Adam([log_alpha], lr=cfg.lr, fused=True)
     n = [0]
 
     def sample(z):
@@ -157,29 +159,29 @@ def main() -> None:
         obs, goal = (9, 2) if name == "dqn" else (a.obs, a.goal)
         space = spaces.Discrete(3) if name == "dqn" else spaces.Box(-1, 1, (a.act,), np.float32)
         torch.manual_seed(0)
-        ag = make_agent(name, obs, goal, space, cfg)
-        ag.update_normalizers(rng.normal(size=(100, obs)), rng.normal(size=(100, goal)))
+        ag = make_agent(name, obs, goal, space, cfg, [0])
+        ag.update_normalizers(0, rng.normal(size=(100, obs)), rng.normal(size=(100, goal)))
         b = cfg.batch_size
         act = rng.integers(0, 3, b) if name == "dqn" else rng.uniform(-1, 1, (b, a.act)).astype(np.float32)
-        batch = {"obs": rng.normal(size=(b, obs)).astype(np.float32),
-                 "next_obs": rng.normal(size=(b, obs)).astype(np.float32),
-                 "goal": rng.normal(size=(b, goal)).astype(np.float32), "action": act,
-                 "reward": -np.ones(b, np.float32), "mask": np.ones(b, np.float32)}
+        batch = {"obs": rng.normal(size=(1, b, obs)).astype(np.float32),
+                 "next_obs": rng.normal(size=(1, b, obs)).astype(np.float32),
+                 "goal": rng.normal(size=(1, b, goal)).astype(np.float32), "action": act[None],
+                 "reward": -np.ones((1, b), np.float32), "mask": np.ones((1, b), np.float32)}
         bare = bare_step_factory(name, obs + goal, a.act, 3, cfg, b)
         ours_t, bare_t = [], []
         for _ in range(7):  # interleave to share machine noise
             ours_t.append(timeit(lambda: ag.update(batch), a.iters, 1))
             bare_t.append(timeit(bare, a.iters, 1))
         ours, bt = float(np.median(ours_t)), float(np.median(bare_t))
-        o, g = batch["obs"][0], batch["goal"][0]
+        o, g, one = batch["obs"][0, :1], batch["goal"][0, :1], np.array([0])
         explore = {"dqn": {"eps": 0.1}, "ddpg": {"eps": 0.2, "sigma": 0.05}, "sac": {"std_scale": 1.0}}[name]
-        t_np = timeit(lambda: ag.act(o, g, explore, rng), 2000, 3)
+        t_np = timeit(lambda: ag.act(o, g, one, [explore], [rng]), 2000, 3)
         net = {"dqn": getattr(ag, "q_targ", None), "ddpg": getattr(ag, "actor", None),
                "sac": getattr(ag, "actor", None)}[name]
 
         def torch_act():
             with torch.no_grad():
-                return net(torch.from_numpy(ag._x(o, g)[None]))
+                return net(torch.from_numpy(ag._x(o, g, one)[None]))
         t_torch = timeit(torch_act, 2000, 3)
         print(f"{name:6} {ours * 1e3:8.2f} {bt * 1e3:8.2f} {ours / bt:6.2f} {t_np * 1e6:13.1f} {t_torch * 1e6:13.1f}")
 

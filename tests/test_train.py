@@ -167,3 +167,22 @@ def test_batch_resume_after_sigkill(tmp_path):
     assert pr.returncode == 0 and "resuming 3 run(s)" in text, text
     for sub, _ in SOLO:
         assert read(c / sub / "progress.csv") == read(ref / sub / "progress.csv")
+
+
+def test_batch_on_cuda_when_a_gpu_is_present(tmp_path):
+    torch = pytest.importorskip("torch")
+    if not torch.cuda.is_available():
+        pytest.skip("no CUDA GPU here: --device cuda is tested only where one exists")
+    common = ["--task", "pointreach", "--agent", "sac", "--scale", "smoke", "--device", "cuda"]
+    assert main(["train", *common, *MIXED, "--out", str(tmp_path / "gpu")]) == 0
+    for sub, _ in SOLO:
+        rows = read(tmp_path / "gpu" / sub / "progress.csv")
+        assert len(rows) == 2 and json.loads((tmp_path / "gpu" / sub / "run.json").read_text())["device"] == "cuda"
+
+
+def test_device_cuda_without_a_gpu_is_a_clear_error(tmp_path, capsys):
+    torch = pytest.importorskip("torch")
+    if torch.cuda.is_available():
+        pytest.skip("a GPU is present")
+    assert main(["train", *BASE, "--device", "cuda", "--out", str(tmp_path / "x")]) == 2
+    assert "torch sees no CUDA GPU" in capsys.readouterr().err
