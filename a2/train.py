@@ -56,16 +56,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-GRID_TASKS = ("griddoorkey15", "griddoorkey25", "griddoorkey35")
-ROBOT_TASKS = ("chestpush", "chestpickandplace", "blockstack")
-TEST_TASKS = {
-    "pointgrid": ("a2.envs.point:PointGridEnv", True),
-    "pointreach": ("a2.envs.point:PointReachEnv", False),
-}
-"""Toy tasks of the learning core's tests (not part of the paper): name -> (entry, discrete)."""
+from a2.files import write_json, write_text, write_torch
 
 WALL_COLUMNS = ("wall_s",)
-"""Columns of progress.csv that depend on the wall clock (excluded from equality checks)."""
+"""Columns of progress.csv that depend on the wall clock: a run's rows are reproducible
+(solo or in any batch) in every other column; run.json lists them under ``wall_columns``."""
 
 
 class UsageError(Exception):
@@ -74,7 +69,8 @@ class UsageError(Exception):
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--task", required=True,
-                   help=f"task: {', '.join(GRID_TASKS + ROBOT_TASKS)}")
+                   help="task: griddoorkey15|25|35 (dqn), chestpush, chestpickandplace, blockstack "
+                        "(ddpg, sac); toy tasks pointgrid (dqn), pointreach (ddpg, sac)")
     p.add_argument("--agent", required=True, help="dqn (grid tasks) | ddpg | sac (robot tasks)")
     p.add_argument("--eta", type=float, default=0.0,
                    help="share of demonstrated episodes per cycle in [0, 1]; 0 = vanilla (default 0)")
@@ -98,22 +94,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 # ---------------------------------------------------------------------------- validation
 
 
+def check_task_agent(task: str, agent: str) -> None:
+    """The task exists and the agent can act in it (DQN: discrete; DDPG, SAC: continuous)."""
+    from a2.agents import AGENTS, agent_class
+    from a2.envs import PAPER_TASKS, TASKS
+
+    if task not in TASKS:
+        raise UsageError(f"unknown --task {task!r}; choose one of: {', '.join(PAPER_TASKS)}")
+    if agent not in AGENTS:
+        raise UsageError(f"unknown --agent {agent!r}; choose one of: {', '.join(AGENTS)}")
+    discrete = TASKS[task].discrete
+    if agent_class(agent).discrete != discrete:
+        fits = [a for a in AGENTS if agent_class(a).discrete == discrete]
+        kind = "discrete" if discrete else "continuous"
+        raise UsageError(f"--agent {agent} cannot act in {task}, which has {kind} actions; use "
+                         + " or ".join(f"--agent {a}" for a in fits)
+                         + (" for grid tasks" if discrete else " for robot tasks"))
+
+
 def validate(args: argparse.Namespace) -> None:
     from a2.config import SCALES
 
-    task, agent = args.task, args.agent
-    known = GRID_TASKS + ROBOT_TASKS + tuple(TEST_TASKS)
-    if task not in known:
-        raise UsageError(f"unknown --task {task!r}; choose one of: {', '.join(GRID_TASKS + ROBOT_TASKS)}")
-    if agent not in ("dqn", "ddpg", "sac"):
-        raise UsageError(f"unknown --agent {agent!r}; choose one of: dqn, ddpg, sac")
-    discrete = task in GRID_TASKS or (task in TEST_TASKS and TEST_TASKS[task][1])
-    if discrete and agent != "dqn":
-        raise UsageError(f"--agent {agent} needs continuous actions but {task} has discrete ones; "
-                         "use --agent dqn for grid tasks")
-    if not discrete and agent == "dqn":
-        raise UsageError(f"--agent dqn needs discrete actions but {task} has continuous ones; "
-                         "use --agent ddpg or --agent sac for robot tasks")
+    check_task_agent(args.task, args.agent)
     if args.scale not in SCALES:
         raise UsageError(f"unknown --scale {args.scale!r}; choose one of: {', '.join(SCALES)}")
     if args.device not in ("auto", "cpu", "cuda"):
@@ -212,11 +214,6 @@ def resolve_device(name: str) -> str:
 
 
 def make_env(task: str):
-    if task in TEST_TASKS:
-        import importlib
-
-        mod, _, cls = TEST_TASKS[task][0].partition(":")
-        return getattr(importlib.import_module(mod), cls)()
     from a2.envs import make
 
     return make(task)
@@ -289,20 +286,6 @@ def rows_to_csv(rows: list[dict[str, Any]]) -> str:
         for r in rows:
             w.writerow([fmt(r.get(c, float("nan"))) for c in cols])
     return buf.getvalue()
-
-
-def atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def atomic_torch_save(obj: Any, path: Path) -> None:
-    import torch
-
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
 
 
 # ---------------------------------------------------------------------------- run
@@ -380,16 +363,15 @@ def _run(args: argparse.Namespace) -> int:
     resumed = resume(trainer, todo, loop_cfg)
     for r, f in enumerate(todo):
         f.path.mkdir(parents=True, exist_ok=True)
-        atomic_write(f.runjson, json.dumps(run_info(args, f, trainer, loop_cfg, device, resumed, todo),
-                                           indent=2) + "\n")
-        atomic_write(f.partial, rows_to_csv(trainer.runs[r].rows))
+        write_json(f.runjson, run_info(args, f, trainer, loop_cfg, device, resumed, todo))
+        write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
     train_batch(trainer, todo, loop_cfg)
     peak = peak_rss_mb()
     for f in todo:
         info = json.loads(f.runjson.read_text())
         info["finished"] = {"wall_s": trainer.runs[0].wall_s, "peak_rss_mb_process": peak,
                             "peak_rss_mb_per_run": peak / len(todo)}
-        atomic_write(f.runjson, json.dumps(info, indent=2) + "\n")
+        write_json(f.runjson, info)
         os.replace(f.partial, f.progress)
         if not args.keep_checkpoint:
             f.ckpt.unlink(missing_ok=True)
@@ -469,8 +451,8 @@ def train_batch(trainer, todo: list[RunFolder], loop_cfg) -> None:
     while not trainer.done():
         rows = trainer.run_epoch(on_cycle)
         for r, f in enumerate(todo):
-            atomic_torch_save({"identity": f.ident, "trainer": trainer.run_state(r)}, f.ckpt)
-            atomic_write(f.partial, rows_to_csv(trainer.runs[r].rows))
+            write_torch(f.ckpt, {"identity": f.ident, "trainer": trainer.run_state(r)})
+            write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
         per_epoch = (time.perf_counter() - t_start) / (trainer.epoch - done_at_start)
         left = per_epoch * (E - trainer.epoch)
         succ = " ".join(f"{row['test_success']:.2f}" for row in rows)

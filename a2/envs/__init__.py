@@ -1,7 +1,11 @@
 """Task registry: the six tasks of the paper behind one goal-env contract (see ``goal_env``).
 
 ``make(task)`` builds the raw env (no gymnasium wrappers on the hot path);
-the same tasks are registered with gymnasium under ``a2/...`` ids for users.
+the same tasks are registered with gymnasium under ``a2/...`` ids for users. Besides the
+paper's tasks (kind ``grid``: discrete actions, DQN; kind ``robot``: continuous, DDPG and
+SAC), two toy goal tasks of kind ``toy`` (``a2.envs.point``) learn in seconds: the smoke
+and learning tests use them, and they are a first thing to try the library on (as
+Stable-Baselines3 ships its bit-flipping env).
 """
 
 from __future__ import annotations
@@ -22,7 +26,11 @@ class TaskSpec:
     entry_point: str
     kwargs: dict[str, Any] = field(default_factory=dict)
     solver: str = ""
-    """``module:Class`` of the scripted solver (see ``a2.envs.rollout.Policy``)."""
+    """``module:Class`` of the scripted solver (see ``a2.envs.rollout.Policy``); "" for none."""
+    kind: str = "grid"
+    """grid | robot (the paper's tasks) | toy (tiny tasks for tests and first steps)."""
+    discrete: bool = True
+    """Discrete actions (DQN) or a [-1, 1] box (DDPG, SAC)."""
 
 
 TASKS: dict[str, TaskSpec] = {
@@ -35,14 +43,19 @@ TASKS: dict[str, TaskSpec] = {
         TaskSpec("griddoorkey35", "a2/GridDoorKey-35x35-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
                  {"size": 35}, "a2.envs.griddoorkey:GridDoorKeySolver"),
         TaskSpec("chestpush", "a2/ChestPush-v0", "a2.envs.robot.chest_push:ChestPushEnv",
-                 {}, "a2.envs.robot.chest_push:ChestPushSolver"),
+                 {}, "a2.envs.robot.chest_push:ChestPushSolver", "robot", False),
         TaskSpec("chestpickandplace", "a2/ChestPickAndPlace-v0",
                  "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceEnv",
-                 {}, "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceSolver"),
+                 {}, "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceSolver", "robot", False),
         TaskSpec("blockstack", "a2/BlockStack-v0", "a2.envs.robot.block_stack:BlockStackEnv",
-                 {}, "a2.envs.robot.block_stack:BlockStackSolver"),
+                 {}, "a2.envs.robot.block_stack:BlockStackSolver", "robot", False),
+        TaskSpec("pointgrid", "a2/PointGrid-v0", "a2.envs.point:PointGridEnv", {}, "", "toy", True),
+        TaskSpec("pointreach", "a2/PointReach-v0", "a2.envs.point:PointReachEnv", {}, "", "toy", False),
     ]
 }
+
+PAPER_TASKS = tuple(name for name, spec in TASKS.items() if spec.kind != "toy")
+"""The six tasks of the paper, in the paper's order."""
 
 
 def _load(path: str) -> Any:
@@ -66,7 +79,10 @@ def make(task: str, **kwargs: Any) -> gym.Env:
 
 def make_solver(task: str, env: gym.Env) -> Any:
     """The scripted solver of ``task`` bound to ``env``."""
-    return _load(task_spec(task).solver)(env)
+    spec = task_spec(task)
+    if not spec.solver:
+        raise ValueError(f"task {task!r} has no scripted solver (only the paper's tasks do)")
+    return _load(spec.solver)(env)
 
 
 for _spec in TASKS.values():

@@ -12,14 +12,12 @@ the goal-env contract (``a2.envs``); the result is one JSON object::
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
-KEYS = ("task", "episodes", "seed", "solver_success", "random_success", "max_episode_steps")
+from a2.files import write_json
+
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,21 +52,6 @@ def ceiling(task: str, episodes: int = 200, seed: int = 0) -> dict[str, Any]:
         env.close()
 
 
-def write_json_atomic(path: Path, data: dict[str, Any]) -> None:
-    """Write ``data`` to a temporary file beside ``path``, then rename it into place."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=2)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def check_task(task: str) -> str | None:
     """None when ``task`` can be built here, else a one-line reason (shared with ``a2 render``)."""
     import importlib
@@ -79,6 +62,8 @@ def check_task(task: str) -> str | None:
         spec = task_spec(task)
     except ValueError as err:
         return str(err)
+    if not spec.solver:
+        return f"task {task!r} has no scripted solver; choose a task of the paper"
     for path in (spec.entry_point, spec.solver):
         module = path.partition(":")[0]
         try:
@@ -98,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"a2 ceiling: error: {problem}", file=sys.stderr)
         return 2
     result = ceiling(args.task, args.episodes, args.seed)
-    write_json_atomic(args.out, result)
+    write_json(args.out, result)
     print(
         f"{result['task']}: solver {result['solver_success']:.3f}, random {result['random_success']:.3f} "
         f"over {result['episodes']} episodes within T = {result['max_episode_steps']} -> {args.out}"
