@@ -1,6 +1,6 @@
 """Hyper-parameters of the learning core and the budget scales.
 
-Every number of the method lives here, one typed dataclass per agent plus one for the
+Every number of the method lives here (each with its source in docs/method.md), one typed dataclass per agent plus one for the
 shared training loop, each field with a one-line docstring. ``SCALES`` changes only the
 *budgets* (epochs, cycles, episodes per cycle, gradient steps per episode, test
 episodes); it never changes the method. ``paper`` is the specification exactly.
@@ -16,7 +16,7 @@ from typing import Any
 
 @dataclass(frozen=True)
 class CommonConfig:
-    """Settings shared by all three agents (SPEC section 2, "Common")."""
+    """Settings shared by all three agents (docs/method.md section 5, "Common")."""
 
     lr: float = 1e-3
     """Adam learning rate of every network (critics, actor, alpha)."""
@@ -99,7 +99,7 @@ AGENT_CONFIGS: dict[str, type[CommonConfig]] = {
 
 @dataclass(frozen=True)
 class LoopConfig:
-    """The shared off-policy goal-conditioned training loop (SPEC sections 1 and 3)."""
+    """The shared off-policy goal-conditioned training loop (docs/method.md section 6)."""
 
     epochs: int = 31
     """Training epochs (the paper's number depends on the task, see PAPER_EPOCHS)."""
@@ -139,7 +139,7 @@ PAPER_EPOCHS: dict[str, int] = {
     "chestpickandplace": 51,
     "blockstack": 101,
 }
-"""Epochs per task at paper scale (SPEC section 3)."""
+"""Epochs per task at paper scale (as released; docs/method.md section 6)."""
 
 
 @dataclass(frozen=True)
@@ -171,7 +171,7 @@ SCALES: dict[str, Scale] = {
     "paper": Scale(
         "paper", None, cycles=50, episodes_per_cycle=16, grad_steps_per_episode=40,
         test_episodes=30, default_epochs=31,
-        note="SPEC exactly: epochs per task x 50 cycles x 16 episodes, 40 grad steps/episode, K=30.",
+        note="the paper's budgets: epochs per task x 50 cycles x 16 episodes, 40 grad steps/episode, K=30.",
     ),
     "quick": Scale(
         "quick",

@@ -1,7 +1,7 @@
 # Settings of the figure workflow (validated against workflow/schemas/config.schema.yaml).
 # Override any key on the command line, e.g.  snakemake -j2 --config scale=quick
 
-# Training budget: paper (SPEC section 3, cluster-sized), quick (a first look on a
+# Training budget: paper (the paper's budgets, docs/method.md section 6; cluster-sized), quick (a first look on a
 # laptop), smoke (CI: minutes). Results go to results/<scale>/, figures to figures/<scale>/.
 scale: paper
 

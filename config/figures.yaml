@@ -1,4 +1,4 @@
-# The one declaration of the regenerated figures (SPEC section 5).
+# The one declaration of the regenerated figures (the paper's Figs. 3 and 4; docs/method.md).
 #
 # Everything else is derived from this file by workflow/scripts/figspec.py:
 # the training-run grid (task x agent x variant x seed, deduplicated across

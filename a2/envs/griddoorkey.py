@@ -1,4 +1,4 @@
-"""GridDoorKey: minigrid's door-and-key world as a multi-goal task (SPEC section 4).
+"""GridDoorKey: minigrid's door-and-key world as a multi-goal task (docs/method.md section 7).
 
 Layout of an ``N x N`` grid (``N`` counts the outer walls, any ``N >= 5``): a vertical
 wall at ``x = N // 2`` splits it into two rooms and holds a locked door at a random

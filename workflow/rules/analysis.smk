@@ -24,7 +24,7 @@ rule summarise_stats:
 
 
 rule evaluate_claims:
-    """Each claim of SPEC section 5 with its numbers and a verdict at this scale."""
+    """Each claim of the paper (sections V-B, V-C) with its numbers and a verdict at this scale."""
     input:
         spec="config/figures.yaml",
         per_seed="results/{scale}/per_seed.csv",

@@ -1,4 +1,4 @@
-"""The claims report (rule claims): each claim of SPEC section 5, the numbers that test it,
+"""The claims report (rule claims): each claim the paper makes (docs/method.md; paper sections V-B and V-C), the numbers that test it,
 and a verdict at the scale that was run.
 
 Every claim becomes one or more checks. A check is a statistic of per-seed metrics
