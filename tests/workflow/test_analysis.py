@@ -58,7 +58,8 @@ def test_partial_mode_annotates_seed_counts(tree, spec, tmp_path):
     assert tidy[tidy.variant == "ad"].seed.unique().tolist() == [11]
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots()
-    plot.draw_panel(ax, spec.panel("fig4a"), tidy, "name", "minmax", 5, 3, {"griddoorkey15": 0.9})
+    st = plot.Style("minmax", 5, 3, 1000, 0, "smoke")
+    plot.draw_panel(ax, spec.panel("fig4a"), tidy, "name", st, {"griddoorkey15": 0.9})
     labels = ax.get_legend_handles_labels()[1]
     plt.close(fig)
     assert "AD (1/3 seeds)" in labels
@@ -67,19 +68,21 @@ def test_partial_mode_annotates_seed_counts(tree, spec, tmp_path):
     csv = tmp_path / "p.csv"
     tidy.to_csv(csv, index=False)
     out = [tmp_path / "p.pdf", tmp_path / "p.png"]
-    plot.plot_panel(spec, "fig4a", pd.read_csv(csv), "bootstrap95", 3, 3, {}, out)
+    plot.plot_panel(spec, "fig4a", pd.read_csv(csv), plot.Style("bootstrap95", 3, 3, 1000, 0, "smoke"), {}, out)
     assert all(p.stat().st_size > 1000 for p in out)
+    assert "seeds 11 (1 of 3 configured)" in plot.provenance(tidy[tidy.variant == "ad"], st)
 
 
 def test_curve_band_and_smoothing():
     df = pd.DataFrame({"epoch": [1, 2, 3] * 2, "seed": [1] * 3 + [2] * 3, "success": [0, 0.2, 0.4, 0.2, 0.4, 1.0]})
-    c = plot.curve(df, "minmax", window=1)
+    c = plot.curve(df, "minmax", 1, 1000, 0)
     assert np.allclose(c["mean"], [0.1, 0.3, 0.7]) and np.allclose(c["low"], [0, 0.2, 0.4])
     assert np.allclose(c["high"], [0.2, 0.4, 1.0])
-    s = plot.curve(df, "minmax", window=2)
+    s = plot.curve(df, "minmax", 2, 1000, 0)
     assert np.allclose(s["mean"], [0.1, 0.2, 0.5])  # trailing running mean
-    b = plot.curve(df, "bootstrap95", window=1)
+    b = plot.curve(df, "bootstrap95", 1, 1000, 0)
     assert (b["low"] <= b["mean"] + 1e-12).all() and (b["mean"] <= b["high"] + 1e-12).all()
+    assert b.equals(plot.curve(df, "bootstrap95", 1, 1000, 0))  # seeded from config: reproducible
 
 
 def test_statistics():

@@ -53,6 +53,8 @@ rule plot_panel:
         band=config["band"],
         window=config["smoothing_window"],
         n_seeds=len(SEEDS),
+        n_boot=config["bootstrap_samples"],
+        boot_seed=config["bootstrap_seed"],
     threads: 1
     resources:
         runtime=10,
@@ -75,6 +77,8 @@ rule plot_figure:
         band=config["band"],
         window=config["smoothing_window"],
         n_seeds=len(SEEDS),
+        n_boot=config["bootstrap_samples"],
+        boot_seed=config["bootstrap_seed"],
     threads: 1
     resources:
         runtime=10,

@@ -16,6 +16,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import figspec  # noqa: E402
+from scriptlog import open_log  # noqa: E402
 
 COLUMNS = ["figure", "panel", "task", "agent", "variant", "name", "label", "eta", "tau",
            "seed", "epoch", "env_steps", "success"]
@@ -96,7 +97,7 @@ def concat_panels(paths) -> pd.DataFrame:
 
 
 def _main(smk) -> None:
-    log = open(smk.log[0], "w")
+    log = open_log(smk)
     if smk.rule == "aggregate_panel":
         spec = figspec.load(smk.input.spec)
         tidy, missing = aggregate_panel(spec, smk.wildcards.panel, smk.wildcards.scale,
@@ -108,7 +109,6 @@ def _main(smk) -> None:
     tidy.to_csv(smk.output[0], index=False)
     n_runs = tidy.groupby(["panel", "variant", "seed"]).ngroups if len(tidy) else 0
     print(f"wrote {smk.output[0]}: {len(tidy)} rows from {n_runs} runs", file=log)
-    log.close()
 
 
 if "snakemake" in globals():

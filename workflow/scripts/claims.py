@@ -32,6 +32,8 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import figspec  # noqa: E402
+from resample import seed_resamples  # noqa: E402
+from scriptlog import open_log  # noqa: E402
 
 SUPPORTS, CONTRADICTS, UNCLEAR = "supports", "contradicts", "cannot tell"
 
@@ -82,8 +84,7 @@ class Data:
         key = (panel, variant, metric, agg)
         if key not in self._boot:
             x = self.values(panel, variant, metric)
-            idx = self.rng.integers(0, len(x), size=(self.n_boot, len(x)))
-            self._boot[key] = _agg(x[idx], agg)
+            self._boot[key] = _agg(x[seed_resamples(len(x), self.n_boot, self.rng)], agg)
         return self._boot[key]
 
 
@@ -354,6 +355,7 @@ def markdown_to_html(md: str, title: str) -> str:
 
 
 def _main(smk) -> None:
+    log = open_log(smk)
     spec = figspec.load(smk.input.spec)
     per_seed = pd.read_csv(smk.input.per_seed)
     cfg = dict(smk.params.cfg)
@@ -364,9 +366,8 @@ def _main(smk) -> None:
     Path(smk.output.md).write_text(md)
     Path(smk.output.tex).write_text(to_latex(claims))
     Path(smk.output.html).write_text(markdown_to_html(md, f"A2 claims ({smk.wildcards.scale})"))
-    with open(smk.log[0], "w") as log:
-        for c in claims:
-            print(f"{c.id}: {c.verdict}", file=log)
+    for c in claims:
+        print(f"{c.id}: {c.verdict}", file=log)
 
 
 if "snakemake" in globals():

@@ -16,6 +16,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import figspec  # noqa: E402
+from scriptlog import open_log  # noqa: E402
 
 
 def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.DataFrame:
@@ -88,17 +89,17 @@ def markdown(df: pd.DataFrame, totals: dict, scale: str, have_table: bool) -> st
 
 
 def _main(smk) -> None:
-    with open(smk.log[0], "w") as log:
-        threads = int(smk.params.threads)
-        runs = [figspec.Run(*r) for r in smk.params.runs]
-        done = [(r.task, r.agent, r.progress(smk.wildcards.scale)) for r in runs
-                if Path(r.progress(smk.wildcards.scale)).exists()]
-        bench = measured(done, threads)
-        table = figspec.read_cost_table(smk.input.table[0]) if smk.input.table else {}
-        df, totals = cost_tables(runs, smk.wildcards.scale, bench, table, threads)
-        df.to_csv(smk.output.csv, index=False, float_format="%.6g")
-        Path(smk.output.md).write_text(markdown(df, totals, smk.wildcards.scale, bool(table)))
-        print(f"{len(bench)} finished runs measured; totals {totals}", file=log)
+    log = open_log(smk)
+    threads = int(smk.params.threads)
+    runs = [figspec.Run(*r) for r in smk.params.runs]
+    done = [(r.task, r.agent, r.progress(smk.wildcards.scale)) for r in runs
+            if Path(r.progress(smk.wildcards.scale)).exists()]
+    bench = measured(done, threads)
+    table = figspec.read_cost_table(smk.input.table[0]) if smk.input.table else {}
+    df, totals = cost_tables(runs, smk.wildcards.scale, bench, table, threads)
+    df.to_csv(smk.output.csv, index=False, float_format="%.6g")
+    Path(smk.output.md).write_text(markdown(df, totals, smk.wildcards.scale, bool(table)))
+    print(f"{len(bench)} finished runs measured; totals {totals}", file=log)
 
 
 if "snakemake" in globals():

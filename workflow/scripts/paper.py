@@ -3,10 +3,15 @@
 
 import os
 import subprocess
+import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from scriptlog import open_log  # noqa: E402
 
 
 def _main(smk) -> None:
+    log = open_log(smk)
     out = Path(smk.output[0]).resolve()
     build = out.parent
     build.mkdir(parents=True, exist_ok=True)
@@ -22,8 +27,7 @@ def _main(smk) -> None:
     env = dict(os.environ, TEXINPUTS=f"{build}:{Path(smk.input.tex).resolve().parent}:")
     cmd = ["latexmk", "-pdf", "-interaction=nonstopmode", "-halt-on-error", f"-outdir={build}",
            str(Path(smk.input.tex).resolve())]
-    with open(smk.log[0], "w") as log:
-        subprocess.run(cmd, check=True, env=env, stdout=log, stderr=subprocess.STDOUT)
+    subprocess.run(cmd, check=True, env=env, stdout=log, stderr=subprocess.STDOUT)
 
 
 if "snakemake" in globals():

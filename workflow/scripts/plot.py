@@ -11,6 +11,7 @@ variant looks the same everywhere. Reads only the tidy CSV and the ceiling files
 import json
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -24,9 +25,11 @@ import seaborn as sns  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import figspec  # noqa: E402
+from resample import percentile_ci, seed_resamples  # noqa: E402
+from scriptlog import open_log  # noqa: E402
 
 
-def curve(sub: pd.DataFrame, band: str, window: int, n_boot: int = 2000, seed: int = 0) -> pd.DataFrame:
+def curve(sub: pd.DataFrame, band: str, window: int, n_boot: int, seed: int) -> pd.DataFrame:
     """Per-epoch mean / low / high across seeds, smoothed; columns epoch, mean, low, high, n."""
     wide = sub.pivot_table(index="epoch", columns="seed", values="success").sort_index()
     vals = wide.to_numpy(dtype=float)
@@ -34,11 +37,8 @@ def curve(sub: pd.DataFrame, band: str, window: int, n_boot: int = 2000, seed: i
     if band == "minmax":
         low, high = np.nanmin(vals, axis=1), np.nanmax(vals, axis=1)
     else:  # bootstrap95: percentile CI of the mean across seeds, per epoch
-        rng = np.random.default_rng(seed)
-        n = vals.shape[1]
-        idx = rng.integers(0, n, size=(n_boot, n))
-        boot = np.nanmean(vals[:, idx], axis=2)  # epochs x n_boot
-        low, high = np.percentile(boot, [2.5, 97.5], axis=1)
+        idx = seed_resamples(vals.shape[1], n_boot, np.random.default_rng(seed))
+        low, high = percentile_ci(np.nanmean(vals[:, idx], axis=2), axis=1)  # epochs x n_boot
     out = pd.DataFrame({"epoch": wide.index.to_numpy(), "mean": mean, "low": low, "high": high})
     roll = out[["mean", "low", "high"]].rolling(window, min_periods=1).mean()
     out[["mean", "low", "high"]] = roll
@@ -54,8 +54,20 @@ def read_ceiling(paths) -> dict[str, float]:
     return out
 
 
-def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, band: str,
-               window: int, n_seeds: int, ceiling: dict[str, float]) -> None:
+@dataclass(frozen=True)
+class Style:
+    """How curves are summarised and labelled (from config/config.yaml and the rule)."""
+
+    band: str
+    window: int
+    n_seeds: int
+    n_boot: int
+    boot_seed: int
+    scale: str
+
+
+def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, st: Style,
+               ceiling: dict[str, float]) -> None:
     sub_all = data[data["panel"] == panel.id]
     n_var = len(panel.variants)
     for i, v in enumerate(panel.variants):
@@ -66,21 +78,24 @@ def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, ba
         if sub.empty:
             ax.plot([], [], color=v.color, label=f"{text} (no runs yet)")
             continue
-        c = curve(sub, band, window)
+        c = curve(sub, st.band, st.window, st.n_boot, st.boot_seed)
         n = int(c["n"].iloc[0])
-        if n < n_seeds:
-            text = f"{text} ({n}/{n_seeds} seeds)"
+        if n < st.n_seeds:
+            text = f"{text} ({n}/{st.n_seeds} seeds)"
         sns.lineplot(x=c["epoch"], y=c["mean"], ax=ax, color=v.color, label=text, linewidth=width,
                      legend=False)
-        ax.fill_between(c["epoch"], c["low"], c["high"], color=v.color, alpha=0.18, linewidth=0)
+        ax.fill_between(c["epoch"], c["low"], c["high"], color=v.color, alpha=0.25, linewidth=0)
     if panel.task in ceiling:
-        ax.axhline(ceiling[panel.task], color="0.35", linestyle="--", linewidth=1.0,
-                   label="scripted solver")
+        level = ceiling[panel.task]
+        ax.axhline(level, color="0.35", linestyle="--", linewidth=1.0, label="scripted solver")
+        ax.annotate(f"solver {level:.2f}", (1.0, level), xycoords=("axes fraction", "data"),
+                    xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom",
+                    fontsize=6, color="0.35")
     ax.set_title(f"({panel.letter}) {panel.title}", fontsize=9)
     ax.set_xlabel("epoch")
     ax.set_ylabel("test success rate")
-    ax.set_ylim(-0.03, 1.03)
-    ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
+    ax.set_ylim(-0.03, 1.05)
+    ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True, min_n_ticks=3))
     if not sub_all.empty:
         ax.set_xlim(sub_all["epoch"].min(), max(sub_all["epoch"].max(), sub_all["epoch"].min() + 1))
     else:
@@ -88,35 +103,48 @@ def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, ba
                 color="0.4")
 
 
-def band_note(band: str, window: int) -> str:
-    what = "min-max across seeds" if band == "minmax" else "95% bootstrap CI of the mean"
-    smooth = f"{window}-epoch running mean" if window > 1 else "no smoothing"
+def band_note(st: Style) -> str:
+    what = "min-max across seeds" if st.band == "minmax" else "95% bootstrap CI of the mean"
+    smooth = f"{st.window}-epoch running mean" if st.window > 1 else "no smoothing"
     return f"line: mean over seeds; band: {what}; {smooth}"
 
 
-def plot_panel(spec, panel_id, data, band, window, n_seeds, ceiling, outputs):
+def provenance(data: pd.DataFrame, st: Style) -> str:
+    """What the curves are made of: scale, seeds and epochs actually present."""
+    seeds = sorted({int(s) for s in data["seed"]}) if len(data) else []
+    epochs = int(data["epoch"].max()) if len(data) else 0
+    short = f" ({len(seeds)} of {st.n_seeds} configured)" if len(seeds) < st.n_seeds else ""
+    return (f"scale {st.scale}, seeds {', '.join(map(str, seeds)) or 'none'}{short}, "
+            f"up to {epochs} epochs")
+
+
+def plot_panel(spec, panel_id, data, st: Style, ceiling, outputs):
     panel = spec.panel(panel_id)
     legend_key = spec.figures[panel.figure].get("legend", "label")
-    fig, ax = plt.subplots(figsize=(4.2, 3.2), layout="constrained")
-    draw_panel(ax, panel, data, legend_key, band, window, n_seeds, ceiling)
-    ax.legend(fontsize=7, loc="best", frameon=True, title=band_note(band, window), title_fontsize=5.5)
+    fig, ax = plt.subplots(figsize=(5.6, 3.2), layout="constrained")
+    draw_panel(ax, panel, data, legend_key, st, ceiling)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), frameon=False)
+    sub = data[data["panel"] == panel_id]
+    fig.text(0.01, 0.005, f"{provenance(sub, st)}; {band_note(st)}", fontsize=5.5, color="0.3",
+             ha="left", va="bottom")
+    fig.get_layout_engine().set(h_pad=0.12)
     for out in outputs:
         fig.savefig(out, dpi=150)
     plt.close(fig)
 
 
-def plot_figure(spec, fig_id, data, band, window, n_seeds, ceiling, outputs):
+def plot_figure(spec, fig_id, data, st: Style, ceiling, outputs):
     panels = spec.panels_of(fig_id)
     decl = spec.figures[fig_id]
     cols = int(decl.get("columns", 3))
     rows = math.ceil(len(panels) / cols)
     legend_key = decl.get("legend", "label")
-    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols + 1.9, 2.6 * rows + 0.5),
+    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols + 1.9, 2.6 * rows + 0.6),
                              squeeze=False, layout="constrained")
     last_set = None
     for i, panel in enumerate(panels):
         ax = axes[i // cols][i % cols]
-        draw_panel(ax, panel, data, legend_key, band, window, n_seeds, ceiling)
+        draw_panel(ax, panel, data, legend_key, st, ceiling)
         if i % cols:
             ax.set_ylabel("")
         row_end = (i % cols == cols - 1) or i == len(panels) - 1
@@ -129,27 +157,28 @@ def plot_figure(spec, fig_id, data, band, window, n_seeds, ceiling, outputs):
     for j in range(len(panels), rows * cols):
         axes[j // cols][j % cols].set_visible(False)
     fig.suptitle(f"{fig_id.replace('fig', 'Fig. ')}: {decl.get('title', '')}\n"
-                 f"({band_note(band, window)})", fontsize=10)
+                 f"({provenance(data, st)}; {band_note(st)})", fontsize=9)
     for out in outputs:
         fig.savefig(out, dpi=150)
     plt.close(fig)
 
 
 def _main(smk) -> None:
+    log = open_log(smk)
     sns.set_theme(style="whitegrid", context="paper")
     spec = figspec.load(smk.input.spec)
     data = pd.read_csv(smk.input.csv)
     ceiling = read_ceiling(smk.input.ceiling) if "ceiling" in smk.input.keys() else {}
-    args = (data, smk.params.band, int(smk.params.window), int(smk.params.n_seeds), ceiling,
-            [smk.output.pdf, smk.output.png])
+    st = Style(smk.params.band, int(smk.params.window), int(smk.params.n_seeds), int(smk.params.n_boot),
+               int(smk.params.boot_seed), smk.wildcards.scale)
+    outputs = [smk.output.pdf, smk.output.png]
     if smk.rule == "plot_panel":
-        plot_panel(spec, smk.wildcards.panel, *args)
+        plot_panel(spec, smk.wildcards.panel, data, st, ceiling, outputs)
         what = smk.wildcards.panel
     else:
-        plot_figure(spec, smk.wildcards.fig, *args)
+        plot_figure(spec, smk.wildcards.fig, data, st, ceiling, outputs)
         what = smk.wildcards.fig
-    with open(smk.log[0], "w") as log:
-        print(f"plotted {what}: {len(data)} rows -> {smk.output.pdf}, {smk.output.png}", file=log)
+    print(f"plotted {what}: {len(data)} rows -> {smk.output.pdf}, {smk.output.png}", file=log)
 
 
 if "snakemake" in globals():

@@ -16,6 +16,8 @@ import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from resample import percentile_ci, seed_resamples  # noqa: E402
+from scriptlog import open_log  # noqa: E402
 
 
 def iqm(x) -> float:
@@ -24,16 +26,12 @@ def iqm(x) -> float:
     return float(x[cut:len(x) - cut].mean()) if len(x) else float("nan")
 
 
-def bootstrap_means(x, n_boot: int, rng: np.random.Generator) -> np.ndarray:
-    """n_boot resampled means of x (seeds drawn with replacement)."""
+def bootstrap_ci(x, n_boot: int, rng: np.random.Generator) -> tuple[float, float]:
+    """95 % percentile-bootstrap CI of the mean of x over its seeds (``resample``)."""
     x = np.asarray(x, dtype=float)
     if len(x) == 0:
-        return np.full(n_boot, np.nan)
-    return x[rng.integers(0, len(x), size=(n_boot, len(x)))].mean(axis=1)
-
-
-def bootstrap_ci(x, n_boot: int, rng: np.random.Generator) -> tuple[float, float]:
-    lo, hi = np.percentile(bootstrap_means(x, n_boot, rng), [2.5, 97.5])
+        return float("nan"), float("nan")
+    lo, hi = percentile_ci(x[seed_resamples(len(x), n_boot, rng)].mean(axis=1))
     return float(lo), float(hi)
 
 
@@ -104,14 +102,14 @@ def stats_markdown(stats: pd.DataFrame, scale: str, final_epochs: int) -> str:
 
 
 def _main(smk) -> None:
+    log = open_log(smk)
     tidy = pd.concat([pd.read_csv(p) for p in smk.input], ignore_index=True)
     seeds_df = per_seed(tidy, int(smk.params.final_epochs))
     stats = summarise(tidy, seeds_df, int(smk.params.n_boot), int(smk.params.boot_seed))
     seeds_df.to_csv(smk.output.per_seed, index=False)
     stats.to_csv(smk.output.csv, index=False, float_format="%.6g")
     Path(smk.output.md).write_text(stats_markdown(stats, smk.wildcards.scale, int(smk.params.final_epochs)))
-    with open(smk.log[0], "w") as log:
-        print(f"{len(stats)} panel-variant rows from {len(seeds_df)} runs", file=log)
+    print(f"{len(stats)} panel-variant rows from {len(seeds_df)} runs", file=log)
 
 
 if "snakemake" in globals():
