@@ -115,6 +115,10 @@ def test_stats_and_claims_end_to_end(tree, spec):
     text = claims_mod.to_markdown(cl, "smoke", 5, dict(final_epochs=5, bootstrap_samples=2000, min_effect=0.05,
                                                         equivalence_margin=0.1))
     assert text.count("\n## C") == 10
+    # the release's demonstrating "vanilla" is named wherever AD is compared with vanilla
+    c1 = text[text.index("## C1:"):text.index("## C2:")]
+    assert "release's DQN 'vanilla' silently used demonstrations" in c1
+    assert "Caveat" not in text[text.index("## C5:"):text.index("## C6:")]
     assert "<table>" in claims_mod.markdown_to_html(text, "t")
     assert claims_mod.to_latex(cl).count("\\\\") == 11  # header + ten claims
 

@@ -58,6 +58,8 @@ class Claim:
     test: str
     checks: list[Check] = field(default_factory=list)
     verdict: str = UNCLEAR
+    caveat: str = ""
+    """What a reader must know before comparing this verdict with the paper."""
 
 
 class Data:
@@ -100,44 +102,55 @@ def by_name(panel: figspec.Panel, name: str) -> str:
     return next(v.id for v in panel.variants if v.name == name)
 
 
+RELEASE_VANILLA = ("The 2021 release's DQN 'vanilla' silently used demonstrations, so the paper's grid "
+                   "vanilla curves were probably demonstration curves; our vanilla never demonstrates, so "
+                   "a larger AD-vs-vanilla gap on the grid worlds than in the paper is expected here and "
+                   "is not evidence against the paper.")
+
+
 def build_claims(spec: figspec.FigureSpec) -> list[Claim]:
-    general = [p for p in spec.panels if p.study == "general"]
-    eta = [p for p in spec.panels if p.study == "eta"]
-    tau = [p for p in spec.panels if p.study == "tau"]
+    """Every claim with its checks, from the panels the figure declaration has."""
+    by_study = {s: [p for p in spec.panels if p.study == s] for s in ("general", "eta", "tau")}
+    return (demonstration_claims(spec, by_study["general"]) + eta_claims(by_study["eta"])
+            + tau_claims(by_study["tau"]) + exploration_claims(by_study["general"]))
 
-    def diff(panel, a, b, metric):
-        return (lambda get: get(panel.id, a, metric) - get(panel.id, b, metric)), [(panel.id, a), (panel.id, b)]
 
-    claims = []
-    c = Claim("C1", "Abstract demonstrations make the agent learn faster than vanilla training.",
-              "per Fig. 4 panel: mean AUC of AD minus mean AUC of vanilla")
-    for p in general:
-        fn, g = diff(p, by_name(p, "AD"), by_name(p, "vanilla"), "auc")
-        c.checks.append(Check(f"{p.id} {p.title}", "AUC(AD) - AUC(vanilla)", "greater", fn, g))
-    claims.append(c)
+def _diff(panel, a, b, metric):
+    """(statistic, groups): mean metric of variant a minus that of variant b in one panel."""
+    return (lambda get: get(panel.id, a, metric) - get(panel.id, b, metric)), [(panel.id, a), (panel.id, b)]
 
-    c = Claim("C2", "Abstract demonstrations reach a higher final success rate than vanilla training.",
-              "per Fig. 4 panel: mean final success of AD minus that of vanilla")
-    for p in general:
-        fn, g = diff(p, by_name(p, "AD"), by_name(p, "vanilla"), "final")
-        c.checks.append(Check(f"{p.id} {p.title}", "final(AD) - final(vanilla)", "greater", fn, g))
-    claims.append(c)
 
-    def gain(p):
-        ad, va = by_name(p, "AD"), by_name(p, "vanilla")
-        return lambda get: get(p.id, ad, "auc") - get(p.id, va, "auc")
+def _gain(p):
+    """AUC gain of AD over vanilla in panel p, as a statistic."""
+    ad, va = by_name(p, "AD"), by_name(p, "vanilla")
+    return lambda get: get(p.id, ad, "auc") - get(p.id, va, "auc")
 
+
+def demonstration_claims(spec: figspec.FigureSpec, general: list) -> list[Claim]:
+    """C1-C4: AD against vanilla in Fig. 4."""
+    out = []
+    for cid, metric, text, what in (
+            ("C1", "auc", "Abstract demonstrations make the agent learn faster than vanilla training.",
+             "mean AUC of AD minus mean AUC of vanilla"),
+            ("C2", "final", "Abstract demonstrations reach a higher final success rate than vanilla training.",
+             "mean final success of AD minus that of vanilla")):
+        c = Claim(cid, text, f"per Fig. 4 panel: {what}", caveat=RELEASE_VANILLA)
+        for p in general:
+            fn, g = _diff(p, by_name(p, "AD"), by_name(p, "vanilla"), metric)
+            c.checks.append(Check(f"{p.id} {p.title}", f"{metric}(AD) - {metric}(vanilla)".replace("auc", "AUC"),
+                                  "greater", fn, g))
+        out.append(c)
     grid = [p for p in general if p.kind == "grid"]
     robot = [p for p in general if p.kind == "robot"]
     c = Claim("C3", "The benefit of abstract demonstrations is clearer on the robot tasks than on the grid worlds.",
-              "mean AD-minus-vanilla AUC gain over the robot panels minus that over the grid panels")
+              "mean AD-minus-vanilla AUC gain over the robot panels minus that over the grid panels",
+              caveat=RELEASE_VANILLA)
     if grid and robot:
-        fn = (lambda get: sum(gain(p)(get) for p in robot) / len(robot)
-              - sum(gain(p)(get) for p in grid) / len(grid))
+        fn = (lambda get: sum(_gain(p)(get) for p in robot) / len(robot)
+              - sum(_gain(p)(get) for p in grid) / len(grid))
         groups = [(p.id, by_name(p, n)) for p in grid + robot for n in ("AD", "vanilla")]
         c.checks.append(Check("Fig. 4 robot vs grid panels", "gain(robot) - gain(grid)", "greater", fn, groups))
-    claims.append(c)
-
+    out.append(c)
     c = Claim("C4", "The harder the robot task, the larger the gap between AD and vanilla.",
               "per agent: AUC gain on its hardest robot panel minus that on its easiest (declared order)")
     for agent in sorted({p.agent for p in robot}):
@@ -145,78 +158,80 @@ def build_claims(spec: figspec.FigureSpec) -> list[Claim]:
         if len(ps) < 2:
             continue
         easy, hard = ps[0], ps[-1]
-        fn = (lambda get, e=easy, h=hard: gain(h)(get) - gain(e)(get))
+        fn = (lambda get, e=easy, h=hard: _gain(h)(get) - _gain(e)(get))
         groups = [(p.id, by_name(p, n)) for p in (easy, hard) for n in ("AD", "vanilla")]
         c.checks.append(Check(f"{agent.upper()}: {hard.id} vs {easy.id}",
                               f"gain({spec.tasks[hard.task]['title']}) - gain({spec.tasks[easy.task]['title']})",
                               "greater", fn, groups))
-    claims.append(c)
+    out.append(c)
+    return out
 
-    def etas(p, values):
-        return [v.id for v in p.variants if any(abs(v.eta - x) < 1e-9 for x in values)]
 
-    c = Claim("C5", "Demonstrating 50 % or 75 % of the episodes works best.",
-              "per Fig. 3 a-c panel: best AUC among eta 0.5 / 0.75 minus best among the other eta values")
+def _etas(p, values):
+    return [v.id for v in p.variants if any(abs(v.eta - x) < 1e-9 for x in values)]
+
+
+def _best_auc(p, ids):
+    return lambda get: np.maximum.reduce([get(p.id, v, "auc") for v in ids])
+
+
+def eta_claims(eta: list) -> list[Claim]:
+    """C5-C6: the share of demonstrated episodes (Fig. 3 a-c)."""
+    c5 = Claim("C5", "Demonstrating 50 % or 75 % of the episodes works best.",
+               "per Fig. 3 a-c panel: best AUC among eta 0.5 / 0.75 minus best among the other eta values")
+    c6 = Claim("C6", "Demonstrating every episode (eta = 1) hurts compared with 50-75 %.",
+               "per Fig. 3 a-c panel: best AUC among eta 0.5 / 0.75 minus AUC at eta 1.0")
     for p in eta:
-        best, rest = etas(p, [0.5, 0.75]), [v.id for v in p.variants if v.id not in etas(p, [0.5, 0.75])]
-        fn = (lambda get, p=p, best=best, rest=rest: np.maximum.reduce([get(p.id, v, "auc") for v in best])
-              - np.maximum.reduce([get(p.id, v, "auc") for v in rest]))
-        c.checks.append(Check(f"{p.id} {p.title}", "max AUC(eta 0.5, 0.75) - max AUC(others)", "greater", fn,
-                              [(p.id, v) for v in best + rest]))
-    claims.append(c)
+        best = _etas(p, [0.5, 0.75])
+        rest, full = [v.id for v in p.variants if v.id not in best], _etas(p, [1.0])
+        fn = (lambda get, b=_best_auc(p, best), r=_best_auc(p, rest): b(get) - r(get))
+        c5.checks.append(Check(f"{p.id} {p.title}", "max AUC(eta 0.5, 0.75) - max AUC(others)", "greater", fn,
+                               [(p.id, v) for v in best + rest]))
+        if full:
+            fn = (lambda get, p=p, b=_best_auc(p, best), f=full[0]: b(get) - get(p.id, f, "auc"))
+            c6.checks.append(Check(f"{p.id} {p.title}", "max AUC(eta 0.5, 0.75) - AUC(eta 1)", "greater", fn,
+                                   [(p.id, v) for v in best + full]))
+    return [c5, c6]
 
-    c = Claim("C6", "Demonstrating every episode (eta = 1) hurts compared with 50-75 %.",
-              "per Fig. 3 a-c panel: best AUC among eta 0.5 / 0.75 minus AUC at eta 1.0")
-    for p in eta:
-        best, full = etas(p, [0.5, 0.75]), etas(p, [1.0])
-        if not full:
-            continue
-        fn = (lambda get, p=p, best=best, full=full[0]: np.maximum.reduce([get(p.id, v, "auc") for v in best])
-              - get(p.id, full, "auc"))
-        c.checks.append(Check(f"{p.id} {p.title}", "max AUC(eta 0.5, 0.75) - AUC(eta 1)", "greater", fn,
-                              [(p.id, v) for v in best + full]))
-    claims.append(c)
 
-    c = Claim("C7", "The adaptive-exploration rate tau_S changes little.",
-              "per Fig. 3 d-f panel: range (max - min) of mean AUC over the tau_S values, "
-              "compared with the equivalence margin")
+def tau_claims(tau: list) -> list[Claim]:
+    """C7-C8: the adaptive-exploration rate (Fig. 3 d-f)."""
+    c7 = Claim("C7", "The adaptive-exploration rate tau_S changes little.",
+               "per Fig. 3 d-f panel: range (max - min) of mean AUC over the tau_S values, "
+               "compared with the equivalence margin")
     for p in tau:
         ids = [v.id for v in p.variants]
-        fn = (lambda get, p=p, ids=ids: np.maximum.reduce([get(p.id, v, "auc") for v in ids])
+        fn = (lambda get, p=p, ids=ids: _best_auc(p, ids)(get)
               - np.minimum.reduce([get(p.id, v, "auc") for v in ids]))
-        c.checks.append(Check(f"{p.id} {p.title}", "range of AUC over tau_S", "small", fn,
-                              [(p.id, v) for v in ids]))
-    claims.append(c)
-
-    c = Claim("C8", "A small tau_S may slow learning on the grid world.",
-              "per grid panel of Fig. 3 d-f: mean AUC of the other tau_S values minus AUC at the smallest tau_S")
+        c7.checks.append(Check(f"{p.id} {p.title}", "range of AUC over tau_S", "small", fn,
+                               [(p.id, v) for v in ids]))
+    c8 = Claim("C8", "A small tau_S may slow learning on the grid world.",
+               "per grid panel of Fig. 3 d-f: mean AUC of the other tau_S values minus AUC at the smallest tau_S")
     for p in [p for p in tau if p.kind == "grid"]:
         vs = sorted(p.variants, key=lambda v: v.tau)
         small, others = vs[0].id, [v.id for v in vs[1:]]
         fn = (lambda get, p=p, small=small, others=others:
               sum(get(p.id, v, "auc") for v in others) / len(others) - get(p.id, small, "auc"))
-        c.checks.append(Check(f"{p.id} {p.title}", f"mean AUC(other tau_S) - AUC(tau_S {vs[0].tau:g})",
-                              "greater", fn, [(p.id, v.id) for v in vs]))
-    claims.append(c)
+        c8.checks.append(Check(f"{p.id} {p.title}", f"mean AUC(other tau_S) - AUC(tau_S {vs[0].tau:g})",
+                               "greater", fn, [(p.id, v.id) for v in vs]))
+    return [c7, c8]
 
-    c = Claim("C9", "Adaptive exploration adds little final success on top of abstract demonstrations.",
-              "per Fig. 4 panel: |final(ADAE) - final(AD)|, compared with the equivalence margin")
+
+def exploration_claims(general: list) -> list[Claim]:
+    """C9-C10: ADAE against AD in Fig. 4."""
+    c9 = Claim("C9", "Adaptive exploration adds little final success on top of abstract demonstrations.",
+               "per Fig. 4 panel: |final(ADAE) - final(AD)|, compared with the equivalence margin")
+    c10 = Claim("C10", "Adaptive exploration makes learning more stable: less spread across seeds.",
+                "per Fig. 4 panel: std across seeds of the per-seed AUC, AD minus ADAE")
     for p in general:
         ad, adae = by_name(p, "AD"), by_name(p, "ADAE")
         fn = (lambda get, p=p, ad=ad, adae=adae: np.abs(get(p.id, adae, "final") - get(p.id, ad, "final")))
-        c.checks.append(Check(f"{p.id} {p.title}", "|final(ADAE) - final(AD)|", "small", fn,
-                              [(p.id, ad), (p.id, adae)]))
-    claims.append(c)
-
-    c = Claim("C10", "Adaptive exploration makes learning more stable: less spread across seeds.",
-              "per Fig. 4 panel: std across seeds of the per-seed AUC, AD minus ADAE")
-    for p in general:
-        ad, adae = by_name(p, "AD"), by_name(p, "ADAE")
+        c9.checks.append(Check(f"{p.id} {p.title}", "|final(ADAE) - final(AD)|", "small", fn,
+                               [(p.id, ad), (p.id, adae)]))
         fn = (lambda get, p=p, ad=ad, adae=adae: get(p.id, ad, "auc", "std") - get(p.id, adae, "auc", "std"))
-        c.checks.append(Check(f"{p.id} {p.title}", "std AUC(AD) - std AUC(ADAE)", "greater", fn,
-                              [(p.id, ad), (p.id, adae)]))
-    claims.append(c)
-    return claims
+        c10.checks.append(Check(f"{p.id} {p.title}", "std AUC(AD) - std AUC(ADAE)", "greater", fn,
+                                [(p.id, ad), (p.id, adae)]))
+    return [c9, c10]
 
 
 def evaluate(claims: list[Claim], data: Data, min_effect: float, margin: float) -> None:
@@ -288,7 +303,10 @@ def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str
         out.append(f"| {c.id} | {c.text} | **{c.verdict}** | {v.count(SUPPORTS)} / {v.count(CONTRADICTS)} / "
                    f"{v.count(UNCLEAR)} |")
     for c in claims:
-        out += ["", f"## {c.id}: {c.text}", "", f"Tested by: {c.test}. Verdict: **{c.verdict}**.", "",
+        out += ["", f"## {c.id}: {c.text}", "", f"Tested by: {c.test}. Verdict: **{c.verdict}**.", ""]
+        if c.caveat:
+            out += [f"Caveat: {c.caveat}", ""]
+        out += [
                 "| scope | statistic | estimate | 95% CI | verdict | note |", "|---|---|---|---|---|---|"]
         if not c.checks:
             out.append("| - | the figure declaration has no panels for this claim | - | - | cannot tell | |")
