@@ -72,8 +72,9 @@ class StackedMLP(nn.Module):
             if w.shape[1] == 1:  # a width-1 head: torch's bmm takes a gemv path whose slices are
                 # not exact across R, the explicit product-and-sum is
                 x = (x * w).sum(-1, keepdim=True) + b[:, None, :1]
-            else:
-                x = torch.baddbmm(b[:, None, : w.shape[1]], x, w.transpose(1, 2))
+            else:  # slice the padding off only where there is some (the slice costs a backward op)
+                bias = b if b.shape[1] == w.shape[1] else b[:, : w.shape[1]]
+                x = torch.baddbmm(bias.unsqueeze(1), x, w.transpose(1, 2))
             if i < last:
                 x = torch.relu(x)
         return torch.tanh(x) if self.out_tanh else x

@@ -42,56 +42,76 @@ def bare_step_factory(name, in_dim, act_dim, n_actions, cfg, b):
     """A minimal update of the same networks, tensors pre-made."""
     x, x2 = torch.randn(b, in_dim), torch.randn(b, in_dim)
     r, m = -torch.ones(b), torch.ones(b)
-    g, p = cfg.gamma, cfg.polyak
     if name == "dqn":
-        q = mlp(in_dim, cfg.hidden, n_actions)
-        qt = copy.deepcopy(q)
-        opt = torch.optim.Adam(q.parameters(), lr=cfg.lr, fused=True)
-        a = torch.randint(0, n_actions, (b, 1))
-
-        def step():
-            with torch.no_grad():
-                y = (r + g * m * qt(x2).max(1).values).clamp(-50, 0)
-            loss = nn.functional.smooth_l1_loss(q(x).gather(1, a).squeeze(1), y)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            with torch.no_grad():
-                torch._foreach_lerp_(list(qt.parameters()), list(q.parameters()), p)
-        return step
+        return bare_dqn(x, x2, r, m, in_dim, n_actions, cfg, b)
     a = torch.rand(b, act_dim) * 2 - 1
     q1, q2 = mlp(in_dim + act_dim, cfg.hidden, 1), mlp(in_dim + act_dim, cfg.hidden, 1)
     critic = nn.ModuleList([q1, q2])
-    ct = copy.deepcopy(critic)
-    copt = torch.optim.Adam(critic.parameters(), lr=cfg.lr, fused=True)
-    if name == "ddpg":
-        pi = nn.Sequential(mlp(in_dim, cfg.hidden, act_dim), nn.Tanh())
-        pit = copy.deepcopy(pi)
-        aopt = torch.optim.Adam(pi.parameters(), lr=cfg.lr, fused=True)
+    make = bare_ddpg if name == "ddpg" else bare_sac
+    return make(x, x2, r, m, a, critic, in_dim, act_dim, cfg)
 
-        def step():
-            with torch.no_grad():
-                xa2 = torch.cat([x2, pit(x2)], 1)
-                y = (r + g * m * torch.min(ct[0](xa2), ct[1](xa2)).squeeze(1)).clamp(-50, 0)
-            xa = torch.cat([x, a], 1)
-            lc = ((q1(xa).squeeze(1) - y) ** 2).mean() + ((q2(xa).squeeze(1) - y) ** 2).mean()
-            copt.zero_grad()
-            lc.backward()
-            copt.step()
-            critic.requires_grad_(False)
-            la = -q1(torch.cat([x, pi(x)], 1)).mean()
-            aopt.zero_grad()
-            la.backward()
-            aopt.step()
-            critic.requires_grad_(True)
-            with torch.no_grad():
-                torch._foreach_lerp_(list(ct.parameters()), list(critic.parameters()), p)
-                torch._foreach_lerp_(list(pit.parameters()), list(pi.parameters()), p)
-        return step
+
+def adam(params, cfg):
+    return torch.optim.Adam(params, lr=cfg.lr, fused=True)
+
+
+def polyak(target, online, p):
+    with torch.no_grad():
+        torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), p)
+
+
+def bare_dqn(x, x2, r, m, in_dim, n_actions, cfg, b):
+    q = mlp(in_dim, cfg.hidden, n_actions)
+    qt = copy.deepcopy(q)
+    opt = adam(q.parameters(), cfg)
+    a = torch.randint(0, n_actions, (b, 1))
+
+    def step():
+        with torch.no_grad():
+            y = (r + cfg.gamma * m * qt(x2).max(1).values).clamp(-50, 0)
+        loss = nn.functional.smooth_l1_loss(q(x).gather(1, a).squeeze(1), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        polyak(qt, q, cfg.polyak)
+    return step
+
+
+def critic_step(critic, copt, xa, y):
+    q1, q2 = critic
+    lc = ((q1(xa).squeeze(1) - y) ** 2).mean() + ((q2(xa).squeeze(1) - y) ** 2).mean()
+    copt.zero_grad()
+    lc.backward()
+    copt.step()
+
+
+def bare_ddpg(x, x2, r, m, a, critic, in_dim, act_dim, cfg):
+    ct, copt = copy.deepcopy(critic), adam(critic.parameters(), cfg)
+    pi = nn.Sequential(mlp(in_dim, cfg.hidden, act_dim), nn.Tanh())
+    pit, aopt = copy.deepcopy(pi), adam(pi.parameters(), cfg)
+
+    def step():
+        with torch.no_grad():
+            xa2 = torch.cat([x2, pit(x2)], 1)
+            y = (r + cfg.gamma * m * torch.min(ct[0](xa2), ct[1](xa2)).squeeze(1)).clamp(-50, 0)
+        critic_step(critic, copt, torch.cat([x, a], 1), y)
+        critic.requires_grad_(False)
+        la = -critic[0](torch.cat([x, pi(x)], 1)).mean()
+        aopt.zero_grad()
+        la.backward()
+        aopt.step()
+        critic.requires_grad_(True)
+        polyak(ct, critic, cfg.polyak)
+        polyak(pit, pi, cfg.polyak)
+    return step
+
+
+def bare_sac(x, x2, r, m, a, critic, in_dim, act_dim, cfg):
+    ct, copt = copy.deepcopy(critic), adam(critic.parameters(), cfg)
     pi = mlp(in_dim, cfg.hidden, 2 * act_dim)
-    aopt = torch.optim.Adam(pi.parameters(), lr=cfg.lr, fused=True)
+    aopt = adam(pi.parameters(), cfg)
     log_alpha = torch.zeros((), requires_grad=True)
-    alopt = torch.optim.Adam([log_alpha], lr=cfg.lr, fused=True)
+    alopt = adam([log_alpha], cfg)
     n = [0]
 
     def sample(z):
@@ -102,33 +122,31 @@ def bare_step_factory(name, in_dim, act_dim, n_actions, cfg, b):
         lp = (-0.5 * eps**2 - ls - 0.9189385).sum(1) - (2 * (0.6931472 - u - nn.functional.softplus(-2 * u))).sum(1)
         return torch.tanh(u), lp
 
+    def delayed(al):
+        critic.requires_grad_(False)
+        pa, lp = sample(x)
+        xp = torch.cat([x, pa], 1)
+        la = (al * lp - torch.min(critic[0](xp), critic[1](xp)).squeeze(1)).mean()
+        aopt.zero_grad()
+        la.backward()
+        aopt.step()
+        critic.requires_grad_(True)
+        lal = -(log_alpha * (lp.detach() - act_dim)).mean()
+        alopt.zero_grad()
+        lal.backward()
+        alopt.step()
+        polyak(ct, critic, cfg.polyak)
+
     def step():
         al = log_alpha.detach().exp()
         with torch.no_grad():
             a2, lp2 = sample(x2)
             xa2 = torch.cat([x2, a2], 1)
-            y = (r + g * m * (torch.min(ct[0](xa2), ct[1](xa2)).squeeze(1) - al * lp2)).clamp(-50, 0)
-        xa = torch.cat([x, a], 1)
-        lc = ((q1(xa).squeeze(1) - y) ** 2).mean() + ((q2(xa).squeeze(1) - y) ** 2).mean()
-        copt.zero_grad()
-        lc.backward()
-        copt.step()
+            y = (r + cfg.gamma * m * (torch.min(ct[0](xa2), ct[1](xa2)).squeeze(1) - al * lp2)).clamp(-50, 0)
+        critic_step(critic, copt, torch.cat([x, a], 1), y)
         n[0] += 1
         if n[0] % 2 == 0:
-            critic.requires_grad_(False)
-            pa, lp = sample(x)
-            xp = torch.cat([x, pa], 1)
-            la = (al * lp - torch.min(q1(xp), q2(xp)).squeeze(1)).mean()
-            aopt.zero_grad()
-            la.backward()
-            aopt.step()
-            critic.requires_grad_(True)
-            lal = -(log_alpha * (lp.detach() - act_dim)).mean()
-            alopt.zero_grad()
-            lal.backward()
-            alopt.step()
-            with torch.no_grad():
-                torch._foreach_lerp_(list(ct.parameters()), list(critic.parameters()), p)
+            delayed(al)
     return step
 
 

@@ -92,66 +92,75 @@ class BlockStackSolver(ScriptedSolver):
         self.vel = o[3:6]
         blocks = [o[8:11], o[23:26]]
         a, top = int(e.order[0]), int(e.order[1])
+        steps = (self._over, self._down, self._close, self._carry, self._lower, self._release)
         for _ in range(10):
-            ph = self.phase
-            stage, sub = divmod(ph, 10)  # stage 0: block A, stage 1: block B; sub: step of one pick-and-place
+            stage, sub = divmod(self.phase, 10)  # stage 0: block A, stage 1: block B; sub: step of one pick-and-place
             if stage > 1:
                 d = self.toward(grip, [grip[0], grip[1], max(grip[2], 0.07)], gain=0.5)
                 return np.array([*d, -1.0], dtype=np.float32)
             blk = blocks[a if stage == 0 else top]
             dest = e.tower.copy() if stage == 0 else blocks[a] + [0.0, 0.0, BLOCK_SIZE]
             hover = 0.055 if stage == 0 else 0.085
-            g = -1.0
-            if sub == 0:  # over the block, fingers open
-                exy = np.linalg.norm(grip[:2] - blk[:2])
-                if exy < 0.006 and width > MAX_WIDTH - 0.01:
-                    self.phase += 1
-                    continue
-                if grip[2] < 0.045 and exy > 0.03:  # straight up first, clear of what was just placed
-                    d = self.toward(grip, [grip[0], grip[1], 0.065])
-                else:
-                    d = self.toward(grip, [blk[0], blk[1], 0.055])
-            elif sub == 1:  # down around it
-                low = blk + [0, 0, GRASP_DZ]
-                if grip[2] < low[2] + 0.004:
-                    self.phase += 1
-                    continue
-                d = self.toward(grip, low, cap=0.8 if grip[2] > low[2] + 0.02 else 0.4)
-            elif sub == 2:  # close
-                g = 1.0
-                self.wait += 1
-                if self.wait >= 2 and width < BLOCK_SIZE + 0.004:
-                    self.phase += 1
-                    self.wait = 0
-                    continue
-                d = self.toward(grip, blk + [0, 0, GRASP_DZ])
-            elif sub == 3:  # lift and carry over the destination
-                g = 1.0
-                exy = np.linalg.norm(blk[:2] - dest[:2])
-                if exy < 0.006 and np.linalg.norm(self.vel[:2]) < 0.1:
-                    self.phase += 1
-                    continue
-                off = grip - blk
-                if grip[2] < 0.045 and exy > 0.03:
-                    d = self.toward(grip, [grip[0], grip[1], hover + 0.01])
-                else:
-                    tgt = np.array([dest[0] + off[0], dest[1] + off[1], hover])
-                    d = self.toward(grip, tgt, gain=0.9, cap=0.8)
-            elif sub == 4:  # lower it onto the destination, gently at the end
-                g = 1.0
-                self.wait += 1
-                if blk[2] < dest[2] + 0.008 or self.wait > 6:
-                    self.phase += 1
-                    self.wait = 0
-                    continue
-                off = grip - blk
-                d = self.toward(grip, dest + off + [0.0, 0.0, 0.004], cap=0.5 if blk[2] > dest[2] + 0.03 else 0.3)
-            elif sub == 5:  # let go
-                self.wait += 1
-                if width > BLOCK_SIZE + 0.02:
-                    self.wait = 0
-                    self.phase = 10 * (stage + 1)
-                    continue
-                d = self.toward(grip, grip + [0.0, 0.0, 0.003])  # hold here, pressing nothing
-            return np.array([*d, g], dtype=np.float32)
+            out = steps[sub](grip, width, blk, dest, hover, stage)
+            if out is not None:  # None: this step is done, the next one acts
+                return np.array([*out[0], out[1]], dtype=np.float32)
         return np.array([0.0, 0.0, 0.0, -1.0], dtype=np.float32)
+
+    # Each step of one pick-and-place returns (displacement, gripper command), or None once
+    # it is complete (it then advances ``phase``).
+    def _over(self, grip, width, blk, dest, hover, stage):
+        """Over the block, fingers open."""
+        exy = np.linalg.norm(grip[:2] - blk[:2])
+        if exy < 0.006 and width > MAX_WIDTH - 0.01:
+            self.phase += 1
+            return None
+        if grip[2] < 0.045 and exy > 0.03:  # straight up first, clear of what was just placed
+            return self.toward(grip, [grip[0], grip[1], 0.065]), -1.0
+        return self.toward(grip, [blk[0], blk[1], 0.055]), -1.0
+
+    def _down(self, grip, width, blk, dest, hover, stage):
+        """Down around the block."""
+        low = blk + [0, 0, GRASP_DZ]
+        if grip[2] < low[2] + 0.004:
+            self.phase += 1
+            return None
+        return self.toward(grip, low, cap=0.8 if grip[2] > low[2] + 0.02 else 0.4), -1.0
+
+    def _close(self, grip, width, blk, dest, hover, stage):
+        self.wait += 1
+        if self.wait >= 2 and width < BLOCK_SIZE + 0.004:
+            self.phase += 1
+            self.wait = 0
+            return None
+        return self.toward(grip, blk + [0, 0, GRASP_DZ]), 1.0
+
+    def _carry(self, grip, width, blk, dest, hover, stage):
+        """Lift and carry over the destination."""
+        exy = np.linalg.norm(blk[:2] - dest[:2])
+        if exy < 0.006 and np.linalg.norm(self.vel[:2]) < 0.1:
+            self.phase += 1
+            return None
+        off = grip - blk
+        if grip[2] < 0.045 and exy > 0.03:
+            return self.toward(grip, [grip[0], grip[1], hover + 0.01]), 1.0
+        tgt = np.array([dest[0] + off[0], dest[1] + off[1], hover])
+        return self.toward(grip, tgt, gain=0.9, cap=0.8), 1.0
+
+    def _lower(self, grip, width, blk, dest, hover, stage):
+        """Lower it onto the destination, gently at the end."""
+        self.wait += 1
+        if blk[2] < dest[2] + 0.008 or self.wait > 6:
+            self.phase += 1
+            self.wait = 0
+            return None
+        off = grip - blk
+        return self.toward(grip, dest + off + [0.0, 0.0, 0.004], cap=0.5 if blk[2] > dest[2] + 0.03 else 0.3), 1.0
+
+    def _release(self, grip, width, blk, dest, hover, stage):
+        """Let go, then the next stage."""
+        self.wait += 1
+        if width > BLOCK_SIZE + 0.02:
+            self.wait = 0
+            self.phase = 10 * (stage + 1)
+            return None
+        return self.toward(grip, grip + [0.0, 0.0, 0.003]), -1.0  # hold here, pressing nothing
