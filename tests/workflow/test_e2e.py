@@ -1,8 +1,8 @@
 """End-to-end: the whole DAG at the smoke scale with the real ``a2`` (select with ``-m e2e``).
 
 The full smoke grid is 255 runs of a few seconds each (mostly interpreter and torch start-up),
-about 15-20 minutes on 2 cores, so CI runs it with one seed (51 runs). Set
-A2_E2E_SEEDS=11,22,33,44,55 to run all five.
+so CI runs it with one seed (51 runs, in 51 batch jobs). Set A2_E2E_SEEDS=11,22,33,44,55 to
+run all five. Every task of the figures must build: a missing one fails the test.
 """
 
 import os
@@ -17,20 +17,9 @@ import figspec
 SEEDS = [int(s) for s in os.environ.get("A2_E2E_SEEDS", "11").split(",")]
 
 
-def _unbuildable(spec):
-    try:
-        from a2.envs.ceiling import check_task
-    except ImportError as err:  # pragma: no cover - the package itself is missing
-        return [f"a2 is not importable: {err}"]
-    return [p for p in (check_task(t) for t in spec.tasks) if p]
-
-
 @pytest.mark.e2e
 def test_smoke_scale_runs_the_whole_dag(tmp_path):
     spec = figspec.load(REPO / "config" / "figures.yaml")
-    problems = _unbuildable(spec)
-    if problems:
-        pytest.skip("not every task of the figures can be built yet: " + "; ".join(problems))
     wd = copy_workflow(tmp_path / "wf")
     seeds = "[" + ",".join(map(str, SEEDS)) + "]"
     start = time.monotonic()
