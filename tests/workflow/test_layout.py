@@ -1,0 +1,26 @@
+"""The workflow and ``a2 train`` agree on where every run of a batch lives."""
+
+import argparse
+import shlex
+
+import pytest
+
+import figspec
+from a2.train import add_arguments, planned_runs
+
+
+def folders_a2_writes(group: figspec.TrainGroup, scale: str) -> list[str]:
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    argv = ["--task", group.task, "--agent", group.agent, *shlex.split(group.run_flags()),
+            "--scale", scale, "--out", group.out_dir(scale)]
+    return [str(path) for _, path in planned_runs(p.parse_args(argv))]
+
+
+@pytest.mark.parametrize("mode", ["variant", "panel", "none"])
+def test_every_batch_writes_exactly_the_declared_run_folders(spec, mode):
+    runs = spec.runs([11, 22])
+    groups = figspec.train_groups(spec, runs, mode)
+    assert sorted(r for g in groups for r in g.runs) == sorted(runs)  # each run in one batch
+    for g in groups:
+        assert folders_a2_writes(g, "paper") == [r.dir("paper") for r in g.runs], g.name
