@@ -12,6 +12,11 @@ retries: 2                   # a run that hits its time limit is resubmitted and
 printshellcmds: true
 latency-wait: 60
 max-jobs-per-second: 5
+# Job states from squeue, not sacct: plugin 2.8.0 takes sacct's "CANCELLED by <uid>" for a
+# live job, so a cancelled or preempted job would be waited on forever instead of retried.
+# squeue sees a finished job for MinJobAge seconds (SLURM's default 300); where a site sets
+# it below 3 x 40 s the plugin goes back to sacct by itself.
+slurm-status-command: squeue
 default-resources:
   slurm_partition: "standard"     # change to your site's partition
   # slurm_account: "myproject"
