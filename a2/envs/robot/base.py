@@ -14,22 +14,20 @@ proportional.
 Models are loaded once in ``__init__``; ``reset`` only moves bodies and joints, so it
 costs well under the 5 ms budget. Subclasses build their objects in ``_build_scene``,
 place them in ``_reset_scene`` and define the goal layout in ``_goals``.
+
+Neighbours: ``bullet`` (pybullet, quiet, and the bound hot-path client), ``urdf`` (the
+chest models as URDF text), ``solver`` (the base of the scripted solvers).
 """
 
 from __future__ import annotations
 
-import functools
-import os
-import tempfile
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import pybullet as p
-import pybullet_data
-from pybullet_utils import bullet_client
 
 from a2.envs.goal_env import GoalEnvMixin
+from a2.envs.robot.bullet import RawClient, bullet_client, p, pybullet_data, quiet_banner
 
 BLOCK_SIZE = 0.03
 HALF = BLOCK_SIZE / 2
@@ -48,73 +46,6 @@ _DOWN = p.getQuaternionFromEuler([np.pi, 0.0, 0.0])
 ROBOT_BASE = (-0.6, 0.0, 0.0)
 
 BLOCK_COLOURS = [(0.85, 0.2, 0.15, 1.0), (0.15, 0.35, 0.85, 1.0), (0.2, 0.7, 0.3, 1.0)]
-
-
-def box_link(name: str, size, xyz, rgba) -> str:
-    """URDF ``<visual>`` + ``<collision>`` pair of one box (helper of the chest models)."""
-    s = " ".join(f"{v:.4f}" for v in size)
-    o = " ".join(f"{v:.4f}" for v in xyz)
-    c = " ".join(f"{v:.3f}" for v in rgba)
-    return (
-        f'<visual name="{name}"><origin xyz="{o}"/><geometry><box size="{s}"/></geometry>'
-        f'<material name="{name}_m"><color rgba="{c}"/></material></visual>'
-        f'<collision name="{name}"><origin xyz="{o}"/><geometry><box size="{s}"/></geometry></collision>'
-    )
-
-
-def sliding_chest_urdf(name: str, body_xml: str, part: str, part_xml: str, part_com: tuple,
-                       part_inertia: tuple, joint: str, travel: float) -> str:
-    """URDF of a fixed chest body with one part (door or lid) on a prismatic joint along +y.
-
-    ``part_com`` is the part's centre of mass, ``part_inertia`` its (ixx, iyy, izz);
-    the joint runs from 0 (closed) to ``travel`` (open). Both chest tasks use it.
-    """
-    com = " ".join(f"{v:.4f}" for v in part_com)
-    ixx, iyy, izz = part_inertia
-    return f"""<?xml version="1.0"?>
-<robot name="{name}">
-  <link name="body">
-    <inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
-    {body_xml}
-  </link>
-  <link name="{part}">
-    <inertial><origin xyz="{com}"/><mass value="0.2"/>
-      <inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial>
-    {part_xml}
-  </link>
-  <joint name="{joint}" type="prismatic">
-    <parent link="body"/><child link="{part}"/><origin xyz="0 0 0"/><axis xyz="0 1 0"/>
-    <limit lower="0" upper="{travel}" effort="100" velocity="5"/>
-  </joint>
-</robot>
-"""
-
-
-def load_urdf_text(client: bullet_client.BulletClient, text: str, base_pos, **kw: Any) -> int:
-    """Load a URDF given as a string (written to a temporary file, removed right after)."""
-    fd, path = tempfile.mkstemp(suffix=".urdf", prefix="a2_")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        return client.loadURDF(path, base_pos, **kw)
-    finally:
-        os.unlink(path)
-
-
-class _RawClient:
-    """The pybullet calls of the hot path bound to one physics client.
-
-    ``BulletClient`` resolves every call through ``__getattr__`` (a few microseconds each, 30+
-    calls per env step); binding them once keeps the step close to the bare simulation cost.
-    """
-
-    HOT = ("stepSimulation", "calculateInverseKinematics", "setJointMotorControlArray", "getLinkState",
-           "getJointState", "getJointStates", "getBasePositionAndOrientation", "getBaseVelocity")
-
-    def __init__(self, client_id: int) -> None:
-        for name in self.HOT:
-            setattr(self, name, functools.partial(getattr(p, name), physicsClientId=client_id))
-        self.getEulerFromQuaternion = p.getEulerFromQuaternion
 
 
 class RobotGoalEnv(GoalEnvMixin, gym.Env):
@@ -148,10 +79,18 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', not {render_mode!r}")
         self.render_mode = render_mode
         self.max_episode_steps = int(max_episode_steps) if max_episode_steps is not None else self.T
-        mode = p.GUI if render_mode == "human" else p.DIRECT
-        self._p = bullet_client.BulletClient(connection_mode=mode)
+        self._connect(p.GUI if render_mode == "human" else p.DIRECT)
+        self._build_table_robot_blocks()
+        self._build_scene()
+        self._solve_start_pose()
+        self._make_spaces()
+
+    def _connect(self, mode: int) -> None:
+        """One physics client per env, its hot-path calls bound (``RawClient``)."""
+        with quiet_banner():
+            self._p = bullet_client.BulletClient(connection_mode=mode)
         c = self._p
-        self._raw = _RawClient(c._client)
+        self._raw = RawClient(c._client)
         c.resetSimulation()
         c.setAdditionalSearchPath(pybullet_data.getDataPath())
         c.setTimeStep(self.timestep)
@@ -162,6 +101,8 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
             c.resetDebugVisualizerCamera(self.camera_distance, self.camera_yaw, self.camera_pitch,
                                          list(self.camera_target))
 
+    def _build_table_robot_blocks(self) -> None:
+        c = self._p
         # table: a static 1.1 x 1.0 x 0.05 slab whose top is z = 0, and a floor 0.4 m below it
         # (catches whatever is knocked off the table)
         self.floor = c.createMultiBody(0, c.createCollisionShape(p.GEOM_PLANE), -1, [0.0, 0.0, -0.4])
@@ -188,9 +129,9 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
             c.changeDynamics(b, -1, lateralFriction=1.0, spinningFriction=0.001, rollingFriction=0.0)
             self.blocks.append(b)
 
-        self._build_scene()
-
-        # joint configuration of the start pose: solved once here, reused at every reset
+    def _solve_start_pose(self) -> None:
+        """Joint configuration of the start pose: solved once here, reused at every reset."""
+        c = self._p
         self._ik_kw = dict(
             lowerLimits=_LOWER + [0.0, 0.0],
             upperLimits=_UPPER + [0.04, 0.04],
@@ -209,6 +150,8 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
         self._ws_low = np.asarray(self.workspace_low, dtype=np.float64)
         self._ws_high = np.asarray(self.workspace_high, dtype=np.float64)
 
+    def _make_spaces(self) -> None:
+        """Action and observation spaces, sized from a first read of the state."""
         n_act = 4 if self.grasping else 3
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
         self.goal_index = self.n_subgoals - 1
@@ -408,43 +351,3 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
             except p.error:
                 pass
             self._p = None
-
-
-class ScriptedSolver:
-    """Base of the scripted solvers: a phase machine over the observation, acting only through
-    the env's action interface (displacement commands and the gripper command)."""
-
-    lookahead = 0.04
-    """Seconds of gripper velocity to extrapolate when aiming (damps the approach)."""
-
-    def __init__(self, env) -> None:
-        self.env = env.unwrapped
-        self.reset()
-
-    use_command_model = False
-    """Aim from the controller's commanded point, tracked from the solver's own past actions
-    (see ``RobotGoalEnv.commanded_point``), instead of extrapolating the gripper's velocity."""
-
-    def reset(self) -> None:
-        self.phase = 0
-        self.vel = np.zeros(3)
-        self.wait = 0
-        self.cmd = None
-
-    def track(self, grip: np.ndarray, action: np.ndarray) -> np.ndarray:
-        """Record the commanded point that ``action`` will produce; returns the action."""
-        base = self.cmd if self.cmd is not None else grip
-        self.cmd = self.env.commanded_point(base, grip, np.clip(action[:3], -1.0, 1.0))
-        return action
-
-    def toward(self, grip: np.ndarray, target, gain: float = 1.0, cap: float = 1.0) -> np.ndarray:
-        """Displacement action (3) that heads for ``target``, its largest entry capped at ``cap``."""
-        if self.use_command_model:
-            ahead = self.cmd if self.cmd is not None else grip
-        else:
-            ahead = grip + self.lookahead * self.vel
-        a = gain * (np.asarray(target, dtype=np.float64) - ahead) / self.env.action_scale
-        n = np.max(np.abs(a))
-        if n > cap:
-            a = a * (cap / n)
-        return a

@@ -20,9 +20,10 @@ not name are copied from the achieved goal (so subgoals 1 and 3 do not care abou
 from __future__ import annotations
 
 import numpy as np
-import pybullet as p
 
-from a2.envs.robot.base import BLOCK_SIZE, HALF, MAX_WIDTH, RobotGoalEnv, ScriptedSolver
+from a2.envs.robot.base import BLOCK_SIZE, HALF, MAX_WIDTH, RobotGoalEnv
+from a2.envs.robot.bullet import p
+from a2.envs.robot.solver import ScriptedSolver
 
 GRASP_DZ = 0.005
 """The solver grasps 5 mm above a block's centre, keeping the finger tips off the table."""

@@ -21,8 +21,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from a2.envs.robot.base import (BLOCK_SIZE, HALF, MAX_WIDTH, RobotGoalEnv, ScriptedSolver, box_link,
-                                load_urdf_text, sliding_chest_urdf)
+from a2.envs.robot.base import BLOCK_SIZE, HALF, MAX_WIDTH, RobotGoalEnv
+from a2.envs.robot.bullet import load_urdf_text
+from a2.envs.robot.solver import ScriptedSolver
+from a2.envs.robot.urdf import box_link, sliding_chest_urdf
 
 CHEST_XY = (0.0, 0.12)
 INNER, HEIGHT, WALL = 0.12, 0.06, 0.01

@@ -22,8 +22,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from a2.envs.robot.base import (HALF, RobotGoalEnv, ScriptedSolver, box_link, load_urdf_text,
-                                sliding_chest_urdf)
+from a2.envs.robot.base import HALF, RobotGoalEnv
+from a2.envs.robot.bullet import load_urdf_text
+from a2.envs.robot.solver import ScriptedSolver
+from a2.envs.robot.urdf import box_link, sliding_chest_urdf
 
 # chest geometry (metres); the chest frame origin is the middle of its opening on the table
 CHEST_X = 0.06
