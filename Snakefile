@@ -3,7 +3,7 @@
 #   snakemake -n                         # plan (paper scale: 255 runs)
 #   snakemake -j2 --config scale=quick   # a first look on a laptop
 #   snakemake --profile profiles/slurm   # paper scale on a SLURM cluster
-#   snakemake --report report.html       # self-contained HTML report
+#   snakemake --report report.html       # self-contained HTML report of what exists
 #
 # The figures are declared once, in config/figures.yaml; the run grid and every
 # target below are derived from it (workflow/scripts/figspec.py).
@@ -24,10 +24,11 @@ report: "workflow/report/workflow.rst"
 rule all:
     """Every figure, the statistics, the claims report, the cost table and the sheet."""
     input:
-        figure_outputs(SCALE, PANELS + FIGURES),
-        analysis_outputs(SCALE),
-        render_outputs(SCALE),
-        paper_output(SCALE),
+        # built*: everything, except in `--report` alone, which embeds only what exists
+        built_figures(SCALE, PANELS + FIGURES),
+        built_analysis(SCALE),
+        built(*render_outputs(SCALE)),
+        built_paper(SCALE),
     default_target: True
 
 

@@ -9,17 +9,49 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import tempfile
+from pathlib import Path
 
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "train": ("a2.train", "train one agent on one task and write progress.csv"),
     "render": ("a2.render", "write PNG snapshots of a solved episode of a task"),
     "ceiling": ("a2.envs.ceiling", "success shares of the scripted solver and of random play"),
+    "status": ("a2.status", "one table of every run under a results folder: finished, running, resumable"),
 }
+
+
+def folder_problem(path: Path, flag: str = "--out") -> str | None:
+    """None when ``path`` is a folder this process can write in (created if missing), else why not.
+
+    Shared by the subcommands so that a bad ``--out`` is reported before any work, and the
+    same way everywhere. Writing is probed with a temporary file because permission bits
+    say nothing for root or for read-only mounts (``/proc``)."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        return f"{flag} {path} is an existing file, not a folder; give the path of a folder (new or existing)"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as err:
+        return (f"{flag} {path}: cannot create or write in this folder ({err.strerror or err}); "
+                "choose a folder you can write to")
+    return None
+
+
+def file_problem(path: Path, flag: str = "--out") -> str | None:
+    """Like ``folder_problem`` for an output file: not a folder, and its folder is writable."""
+    path = Path(path)
+    if path.is_dir():
+        return f"{flag} {path} is an existing folder; give a file path, e.g. {path / 'result.json'}"
+    return folder_problem(path.parent, f"{flag} {path}: its folder")
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; with ``command`` given, only that subcommand gets its full arguments."""
-    parser = argparse.ArgumentParser(prog="a2", description="Reproduce A2: train agents, render tasks, measure solver ceilings.")
+    parser = argparse.ArgumentParser(
+        prog="a2", description="Reproduce A2: train agents, render tasks, measure solver ceilings, "
+                               "list the state of runs.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, (module, help_text) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
@@ -32,8 +64,13 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
-    args = build_parser(command if command in SUBCOMMANDS else None).parse_args(argv)
-    return int(importlib.import_module(args._module).run(args) or 0)
+    try:
+        args = build_parser(command if command in SUBCOMMANDS else None).parse_args(argv)
+        return int(importlib.import_module(args._module).run(args) or 0)
+    except KeyboardInterrupt:
+        # a subcommand that cares (a2 train) says more itself; the rest only needs no traceback
+        print(f"{'a2 ' + command if command else 'a2'}: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

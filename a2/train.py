@@ -2,7 +2,7 @@
 
     a2 train --task chestpush --agent ddpg --eta 0.75 --tau 0.3 --seed 11 --scale quick --out DIR
     a2 train --task griddoorkey15 --agent dqn --eta 0.75 --tau 0.3 --seeds 11,22,33 --scale paper --out DIR
-    a2 train --task griddoorkey15 --agent dqn --run eta=0,seed=11 --run eta=0.75,tau=0.3,seed=11 --out DIR
+    a2 train --task griddoorkey15 --agent dqn --run eta=0,seed=11 --run eta=0.75,tau=0.3,seed=11 --scale paper --out DIR
 
 A *batch* is a set of runs of one task and agent trained in lockstep in one process
 (``a2.loop``): one stacked network computation per gradient step for all of them. Each
@@ -23,6 +23,14 @@ when every epoch is done, and the checkpoint is then removed (``--keep-checkpoin
 keeps it). Rerunning the same command after a kill resumes every run from its
 checkpoint; finished runs are skipped (all finished: exit 0 at once); a folder of a
 different configuration is an error (exit 2). Bad flags fail with exit 2 before any work.
+
+Safety: each run folder holds ``train.lock``, locked (``flock``) by the process training
+it for as long as it lives, so a second ``a2 train`` on the same folder stops at once
+(exit 2, naming the holder); the kernel drops the lock when the holder dies, even by
+SIGKILL. A checkpoint that cannot be read stops the command before any training;
+``--restart`` moves it (and progress.partial.csv) aside as ``*.broken-<UTC time>.*`` and
+trains that run from the start. Ctrl-C exits 130: the epoch in progress is lost, and
+rerunning the same command resumes from the last finished epoch.
 
 progress.csv columns (one row per epoch, N = number of subgoals, i = 0..N-1):
     epoch            epochs completed, 1..E
@@ -51,10 +59,15 @@ import json
 import math
 import os
 import platform
+import signal
 import subprocess
 import sys
+import threading
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Iterator
 
 from a2.files import write_json, write_text, write_torch
 
@@ -81,7 +94,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="comma-separated seeds trained as one batch; runs go to DIR/seed<N>/")
     p.add_argument("--run", action="append", default=None, metavar="eta=E,tau=T,seed=N",
                    help="one run of a batch (repeat for each); runs go to DIR/eta<E>-tau<T>/seed<N>/")
-    p.add_argument("--scale", default="quick", help="budget: paper | quick | smoke (default quick)")
+    p.add_argument("--scale", required=True,
+                   help="budget: paper | quick | smoke (required: the workflow's default is paper, "
+                        "so a silent default here would train a different budget)")
     p.add_argument("--out", required=True, help="output folder (see the batch layouts above)")
     p.add_argument("--device", default="auto", help="auto | cpu | cuda (default auto)")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
@@ -89,6 +104,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="override the scale's number of epochs (short trials and tests)")
     p.add_argument("--keep-checkpoint", action="store_true",
                    help="keep each run's checkpoint.pt after it has finished")
+    p.add_argument("--restart", action="store_true",
+                   help="a run whose checkpoint.pt cannot be read: move checkpoint.pt and "
+                        "progress.partial.csv aside (*.broken-<UTC time>.*) and train it from the "
+                        "start; finished runs are never touched")
 
 
 # ---------------------------------------------------------------------------- validation
@@ -288,11 +307,58 @@ def rows_to_csv(rows: list[dict[str, Any]]) -> str:
     return buf.getvalue()
 
 
-# ---------------------------------------------------------------------------- run
+# ---------------------------------------------------------------------------- folders
+
+LOCK_NAME = "train.lock"
+"""File in each run folder that the training process holds an exclusive ``flock`` on."""
+
+
+class BrokenCheckpoint(UsageError):
+    """checkpoint.pt exists but cannot be read back (empty, truncated, corrupted)."""
+
+
+def read_holder(lock: Path) -> str:
+    """Who holds a lock file, in words, from what the holder wrote into it."""
+    try:
+        info = json.loads(Path(lock).read_text())
+        return (f"pid {info['pid']} on {info['host']}, since {info['started']}, "
+                f"running: {info['command']}")
+    except (OSError, ValueError, KeyError, TypeError):
+        return "a process that has not written its details yet"
+
+
+def acquire_lock(folder: Path) -> int:
+    """Lock ``folder`` for this process (its open descriptor); UsageError naming the holder.
+
+    ``flock`` locks belong to the open file and vanish when the process dies, so no kill
+    can leave a stale lock; the file itself is left in place (deleting it would race)."""
+    lock = Path(folder) / LOCK_NAME
+    try:
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as err:
+        raise UsageError(f"cannot create the lock file {lock} ({err.strerror}); choose an --out "
+                         "folder you can write to") from None
+    try:
+        import fcntl
+
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        os.close(fd)
+        raise UsageError(f"{folder} is being trained by another process ({read_holder(lock)}); "
+                         "wait for it to finish, or stop it and rerun this command to resume") from None
+    me = {"pid": os.getpid(), "host": platform.node(), "command": " ".join(sys.argv),
+          "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, (json.dumps(me) + "\n").encode(), 0)
+    return fd
+
+
+def utc_stamp() -> str:
+    return time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
 
 
 class RunFolder:
-    """The files of one run: progress (partial / final), checkpoint, run.json."""
+    """The files of one run: progress (partial / final), checkpoint, run.json, lock."""
 
     def __init__(self, spec, path: Path, ident: dict[str, Any]) -> None:
         self.spec, self.path, self.ident = spec, Path(path), ident
@@ -307,7 +373,7 @@ class RunFolder:
             return
         try:
             old = json.loads(self.runjson.read_text()).get("identity")
-        except (OSError, ValueError):
+        except (OSError, ValueError, AttributeError):
             old = None
         if old is not None and old != self.ident:
             diff = []
@@ -324,48 +390,185 @@ class RunFolder:
         return self.progress.exists()
 
     def load_checkpoint(self) -> dict[str, Any] | None:
+        """The run's trainer state, None without a checkpoint; BrokenCheckpoint if unreadable."""
         if not self.ckpt.exists():
             return None
         import torch
 
-        state = torch.load(self.ckpt, map_location="cpu", weights_only=False)
+        try:
+            state = torch.load(self.ckpt, map_location="cpu", weights_only=False)
+            ok = isinstance(state, dict) and isinstance(state.get("trainer"), dict) \
+                and "epoch" in state["trainer"]
+            why = "" if ok else "it does not hold a training state"
+        except Exception as err:  # torch raises many types for bad files; all mean the same here
+            why = f"{type(err).__name__}: {str(err).splitlines()[0] if str(err) else 'no details'}"
+        if why:
+            raise BrokenCheckpoint(f"{self.ckpt} cannot be read ({why})")
         if state.get("identity") != self.ident:
             raise UsageError(f"{self.ckpt} was written by a different configuration; use another "
                              "--out or delete the folder")
         return state["trainer"]
 
+    def move_aside(self, stamp: str) -> list[Path]:
+        """Rename the resume files to ``*.broken-<stamp>.*``; the finished progress.csv is never moved."""
+        moved = []
+        for src, stem, ext in ((self.ckpt, "checkpoint", ".pt"), (self.partial, "progress.partial", ".csv")):
+            if src.exists():
+                dst = src.with_name(f"{stem}.broken-{stamp}{ext}")
+                os.replace(src, dst)
+                moved.append(dst)
+        return moved
+
+
+def prepare_folders(args: argparse.Namespace, folders: list[RunFolder]) -> None:
+    """--out and every run folder exist and are writable (created here), before any work."""
+    from a2.cli import folder_problem
+
+    problem = folder_problem(Path(args.out))
+    for f in folders:
+        if problem is None and f.path != Path(args.out):
+            problem = folder_problem(f.path, "run folder")
+    if problem is not None:
+        raise UsageError(problem)
+
+
+def load_states(todo: list[RunFolder], restart: bool) -> list[dict[str, Any] | None]:
+    """Every run's checkpoint, all read before any training; broken ones refused or (--restart) moved."""
+    states, broken = [], []
+    stamp = utc_stamp()
+    for f in todo:
+        try:
+            states.append(f.load_checkpoint())
+        except BrokenCheckpoint as err:
+            if not restart:
+                broken.append(str(err))
+                states.append(None)
+                continue
+            moved = f.move_aside(stamp)
+            print(f"a2 train: {err}; moved aside as {', '.join(m.name for m in moved)}; "
+                  f"{f.path} starts again from epoch 0", flush=True)
+            states.append(None)
+    if broken:
+        raise UsageError("; ".join(broken) + ". Rerun the same command with --restart to move the broken "
+                         "checkpoint.pt and progress.partial.csv aside (checkpoint.broken-<UTC time>.pt) "
+                         "and train those runs again from the start (finished runs are not touched)")
+    return states
+
+
+def check_level(todo: list[RunFolder], states: list[dict[str, Any] | None]) -> int:
+    """The epoch every run of the batch stands at; they must all stand at the same one."""
+    epochs = {f.path: (0 if s is None else int(s["epoch"])) for f, s in zip(todo, states)}
+    if len(set(epochs.values())) > 1:
+        listing = ", ".join(f"{p} at epoch {e}" for p, e in epochs.items())
+        raise UsageError(f"the runs of this batch stand at different epochs ({listing}); train them "
+                         "in separate commands (one per epoch reached) to bring them level")
+    return next(iter(epochs.values()))
+
+
+# ---------------------------------------------------------------------------- run
+
+
+@dataclass
+class Session:
+    """What ``run`` needs to release and to report, whatever way the command ends."""
+
+    locks: list[int] = field(default_factory=list)
+    runs: int = 0
+    saved_epoch: int | None = None
+    """Epoch every run's checkpoint stands at; None until training has begun."""
+    epochs: int = 0
+
+    def interrupted(self) -> str:
+        if self.saved_epoch is None:
+            return ("a2 train: interrupted (Ctrl-C) before training began; nothing was trained. "
+                    "Rerun the same command to start.")
+        if self.saved_epoch >= self.epochs:
+            return ("a2 train: interrupted (Ctrl-C) after the last epoch was saved; rerun the same "
+                    "command to write progress.csv (nothing is trained again).")
+        return (f"a2 train: interrupted (Ctrl-C); the epoch in progress ({self.saved_epoch + 1}/"
+                f"{self.epochs}) is lost. Rerun the same command to resume the {self.runs} run(s) "
+                f"from their last finished epoch ({self.saved_epoch}), kept in checkpoint.pt.")
+
+    def release(self) -> None:
+        for fd in self.locks:
+            os.close(fd)  # closing the descriptor drops the flock
+        self.locks.clear()
+
 
 def run(args: argparse.Namespace) -> int:
+    session = Session()
     try:
-        return _run(args)
+        return _run(args, session)
     except UsageError as e:
         print(f"a2 train: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(session.interrupted(), file=sys.stderr, flush=True)
+        return 130
+    finally:
+        session.release()
 
 
-def _run(args: argparse.Namespace) -> int:
+@contextmanager
+def sigint_deferred(raise_after: bool = True) -> Iterator[None]:
+    """Hold Ctrl-C until the block is done, so every run of a batch saves the same epoch;
+    then raise it (``raise_after``) or drop it (the block was the command's last work)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught and raise_after:
+        raise KeyboardInterrupt
+
+
+def plan(args: argparse.Namespace, session: Session) -> list[RunFolder]:
+    """Every check that needs no training: flags, folders, locks; the runs still to train."""
     validate(args)
     folders = [RunFolder(spec, path, identity(args, spec)) for spec, path in planned_runs(args)]
     for f in folders:
         f.check_identity()
+    prepare_folders(args, [f for f in folders if not f.finished()])
     for f in folders:
+        if not f.finished():
+            session.locks.append(acquire_lock(f.path))
+    for f in folders:  # checked after locking: another process may have just finished it
         if f.finished():
             print(f"a2 train: {f.path} is already finished ({f.progress.name} exists); nothing to do")
-    todo = [f for f in folders if not f.finished()]
+    return [f for f in folders if not f.finished()]
+
+
+def _run(args: argparse.Namespace, session: Session) -> int:
+    todo = plan(args, session)
     if not todo:
         return 0
+    states = load_states(todo, args.restart)
+    done = check_level(todo, states)
 
     import torch
 
     torch.set_num_threads(int(args.threads))
     device = resolve_device(args.device)
     trainer, loop_cfg = build_trainer(args, todo, device)
-    resumed = resume(trainer, todo, loop_cfg)
+    resume(trainer, todo, states, done, loop_cfg)
+    session.runs, session.epochs, session.saved_epoch = len(todo), loop_cfg.epochs, done
     for r, f in enumerate(todo):
-        f.path.mkdir(parents=True, exist_ok=True)
-        write_json(f.runjson, run_info(args, f, trainer, loop_cfg, device, resumed, todo))
+        write_json(f.runjson, run_info(args, f, trainer, loop_cfg, device, done, todo))
         write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
-    train_batch(trainer, todo, loop_cfg)
+    train_batch(trainer, todo, loop_cfg, session)
+    with sigint_deferred(raise_after=False):  # all runs finish together; nothing is left to lose
+        finish(args, trainer, todo)
+    for run_ in trainer.runs:
+        run_.env.close()
+    return 0
+
+
+def finish(args: argparse.Namespace, trainer, todo: list[RunFolder]) -> None:
+    """Record the end in run.json, then make progress.csv appear (atomic rename)."""
     peak = peak_rss_mb()
     for f in todo:
         info = json.loads(f.runjson.read_text())
@@ -375,9 +578,6 @@ def _run(args: argparse.Namespace) -> int:
         os.replace(f.partial, f.progress)
         if not args.keep_checkpoint:
             f.ckpt.unlink(missing_ok=True)
-    for run_ in trainer.runs:
-        run_.env.close()
-    return 0
 
 
 def build_trainer(args: argparse.Namespace, todo: list[RunFolder], device: str):
@@ -390,21 +590,13 @@ def build_trainer(args: argparse.Namespace, todo: list[RunFolder], device: str):
     return trainer, loop_cfg
 
 
-def resume(trainer, todo: list[RunFolder], loop_cfg) -> int:
-    """Load every run's checkpoint; all runs of a batch must stand at the same epoch."""
-    states = [f.load_checkpoint() for f in todo]
-    epochs = {f.path: (0 if s is None else int(s["epoch"])) for f, s in zip(todo, states)}
-    if len(set(epochs.values())) > 1:
-        listing = ", ".join(f"{p} at epoch {e}" for p, e in epochs.items())
-        raise UsageError(f"the runs of this batch stand at different epochs ({listing}); train them "
-                         "in separate commands (one per epoch reached) to bring them level")
+def resume(trainer, todo: list[RunFolder], states: list[dict[str, Any] | None], done: int, loop_cfg) -> None:
+    """Load the checkpoints read by ``load_states`` into the batch's trainer."""
     for r, s in enumerate(states):
         if s is not None:
             trainer.load_run_state(r, s)
-    done = next(iter(epochs.values()))
     if done:
         print(f"a2 train: resuming {len(todo)} run(s) after epoch {done}/{loop_cfg.epochs}", flush=True)
-    return done
 
 
 def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, todo) -> dict[str, Any]:
@@ -434,25 +626,70 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
     }
 
 
-def train_batch(trainer, todo: list[RunFolder], loop_cfg) -> None:
-    """Epoch after epoch: train, then checkpoint and extend progress of every run."""
-    import time
+def duration(seconds: float) -> str:
+    """Seconds in the unit a person reads best: s, min or h."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 90 * 60:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
 
+
+class CycleReporter:
+    """The ``on_cycle`` callback: inside an epoch, at most one progress line per ``every`` seconds.
+
+    Paper-scale epochs take many minutes, so without it a log shows nothing for a long
+    time; one line a minute keeps the logs small."""
+
+    def __init__(self, epochs: int, cycles: int, episodes_per_cycle: int, runs: int,
+                 clock: Callable[[], float] = time.perf_counter, every: float = 60.0,
+                 say: Callable[[str], None] = lambda line: print(line, flush=True)) -> None:
+        self.E, self.C, self.J, self.R = epochs, cycles, episodes_per_cycle, runs
+        self.clock, self.every, self.say = clock, every, say
+        self.last_note = clock()
+        self.epoch = 0  # epochs finished before the one in progress
+        self.t_epoch = self.last_note
+        self.epoch_seconds: list[float] = []
+
+    def start_epoch(self, finished: int) -> None:
+        self.epoch, self.t_epoch = finished, self.clock()
+
+    def end_epoch(self) -> None:
+        self.epoch_seconds.append(self.clock() - self.t_epoch)
+
+    def line(self, k: int, now: float) -> str:
+        spent = max(now - self.t_epoch, 1e-9)
+        per_cycle = spent / k
+        epoch_left = per_cycle * (self.C - k)
+        # a whole epoch also pays its tests: use measured epochs once there are some
+        per_epoch = (sum(self.epoch_seconds) / len(self.epoch_seconds)) if self.epoch_seconds else per_cycle * self.C
+        run_left = epoch_left + per_epoch * (self.E - self.epoch - 1)
+        return (f"  epoch {self.epoch + 1}/{self.E}: cycle {k}/{self.C}, "
+                f"{self.R * self.J * k / spent:.1f} episodes/s ({self.R} run(s)); "
+                f"epoch ends in ~{duration(epoch_left)}, run(s) in ~{duration(run_left)}")
+
+    def __call__(self, k: int) -> None:
+        now = self.clock()
+        if now - self.last_note >= self.every and k < self.C:
+            self.last_note = now
+            self.say(self.line(k, now))
+
+
+def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | None = None) -> None:
+    """Epoch after epoch: train, then checkpoint and extend progress of every run."""
     E, C = loop_cfg.epochs, loop_cfg.cycles
     t_start, done_at_start = time.perf_counter(), trainer.epoch
-    last_note = [time.perf_counter()]
-
-    def on_cycle(k: int) -> None:  # at most one line a minute inside an epoch
-        now = time.perf_counter()
-        if now - last_note[0] >= 60 and k < C:
-            last_note[0] = now
-            print(f"  epoch {trainer.epoch + 1}/{E}: cycle {k}/{C}", flush=True)
-
+    report = CycleReporter(E, C, loop_cfg.episodes_per_cycle, len(todo))
     while not trainer.done():
-        rows = trainer.run_epoch(on_cycle)
-        for r, f in enumerate(todo):
-            write_torch(f.ckpt, {"identity": f.ident, "trainer": trainer.run_state(r)})
-            write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
+        report.start_epoch(trainer.epoch)
+        rows = trainer.run_epoch(report)
+        report.end_epoch()
+        with sigint_deferred():  # a batch's checkpoints must all stand at the same epoch
+            for r, f in enumerate(todo):
+                write_torch(f.ckpt, {"identity": f.ident, "trainer": trainer.run_state(r)})
+                write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
+            if session is not None:
+                session.saved_epoch = trainer.epoch
         per_epoch = (time.perf_counter() - t_start) / (trainer.epoch - done_at_start)
         left = per_epoch * (E - trainer.epoch)
         succ = " ".join(f"{row['test_success']:.2f}" for row in rows)

@@ -133,3 +133,16 @@ def test_render_warns_when_the_time_limit_cuts_the_episode(tmp_path, monkeypatch
     assert rc == 0
     assert "warning" in capsys.readouterr().err
     assert (tmp_path / "griddoorkey15_step00.png").exists() and (tmp_path / "griddoorkey15_strip.png").exists()
+
+
+@pytest.mark.parametrize("kind", ["existing file", "under a file", "under /proc"])
+def test_render_cli_out_that_cannot_be_a_folder(tmp_path, monkeypatch, capsys, kind):
+    afile = tmp_path / "afile"
+    afile.write_bytes(b"keep")
+    out = {"existing file": afile, "under a file": afile / "sub", "under /proc": "/proc/a2-no-such"}[kind]
+    rc = a2_main(monkeypatch, ["render", "--task", "griddoorkey15", "--out", str(out)])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"a2 render: error: --out {out}")
+    assert ("is an existing file, not a folder" if kind == "existing file" else "cannot create or write") in err
+    assert afile.read_bytes() == b"keep"

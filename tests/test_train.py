@@ -1,4 +1,5 @@
-"""``a2 train``: flag errors, outputs, finished reruns, determinism and resume after SIGKILL."""
+"""``a2 train``: flag errors, outputs, finished reruns, determinism, resume after SIGKILL, and the
+safety nets: --out checks, broken checkpoints and --restart, folder locks, Ctrl-C, progress lines."""
 
 import csv
 import json
@@ -51,7 +52,7 @@ def cli(*args):
 ])
 def test_bad_flags_fail_before_any_work(tmp_path, capsys, flags, msg):
     out = tmp_path / "run"
-    assert main(["train", *flags, "--out", str(out)]) == 2
+    assert main(["train", "--scale", "smoke", *flags, "--out", str(out)]) == 2  # a later --scale wins
     assert msg in capsys.readouterr().err
     assert not out.exists()
 
@@ -186,3 +187,159 @@ def test_device_cuda_without_a_gpu_is_a_clear_error(tmp_path, capsys):
         pytest.skip("a GPU is present")
     assert main(["train", *BASE, "--device", "cuda", "--out", str(tmp_path / "x")]) == 2
     assert "torch sees no CUDA GPU" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------------ safety nets
+def test_scale_is_required(tmp_path, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["train", "--task", "pointreach", "--agent", "ddpg", "--out", str(tmp_path / "r")])
+    assert stop.value.code == 2
+    assert "the following arguments are required: --scale" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
+
+
+def test_out_that_cannot_be_a_folder_is_a_clear_error(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("not a folder")
+    assert main(["train", *BASE, "--out", str(afile)]) == 2
+    err = capsys.readouterr().err
+    assert f"--out {afile} is an existing file, not a folder" in err and "Traceback" not in err
+    seeds = [a for a in BASE if a not in ("--seed", "11")] + ["--seeds", "1,2"]
+    for bad in (afile / "sub", "/proc/a2-no-such-folder"):
+        assert main(["train", *seeds, "--out", str(bad)]) == 2
+        err = capsys.readouterr().err
+        assert f"--out {bad}: cannot create or write in this folder" in err
+        assert "choose a folder you can write to" in err
+    assert afile.read_text() == "not a folder"
+
+
+def test_rerun_with_other_epochs_names_the_field(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["train", *BASE, "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["train", *BASE, "--epochs", "3", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "holds a run of a different configuration (differs in: loop.epochs)" in err
+    assert "use another --out or delete the folder" in err
+
+
+@pytest.fixture(scope="module")
+def good_checkpoint(tmp_path_factory):
+    """Bytes of a real checkpoint.pt and the progress rows of the run that wrote it."""
+    out = tmp_path_factory.mktemp("ref") / "run"
+    assert main(["train", *BASE, "--keep-checkpoint", "--out", str(out)]) == 0
+    return (out / "checkpoint.pt").read_bytes(), read(out / "progress.csv")
+
+
+@pytest.mark.parametrize("damage", ["empty", "truncated", "garbage"])
+def test_broken_checkpoint_stops_and_restart_moves_it_aside(tmp_path, capsys, good_checkpoint, damage):
+    data = {"empty": b"", "truncated": good_checkpoint[0][: len(good_checkpoint[0]) // 2],
+            "garbage": b"\x00not a checkpoint" * 50}[damage]
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "checkpoint.pt").write_bytes(data)
+    (out / "progress.partial.csv").write_text("epoch\n1\n")
+    assert main(["train", *BASE, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"{out / 'checkpoint.pt'} cannot be read" in err and "--restart" in err
+    assert "Traceback" not in err and (out / "checkpoint.pt").read_bytes() == data  # untouched
+    assert main(["train", *BASE, "--restart", "--out", str(out)]) == 0
+    moved = sorted(p.name for p in out.glob("*.broken-*"))
+    assert len(moved) == 2 and moved[0].startswith("checkpoint.broken-") and moved[0].endswith("Z.pt")
+    assert moved[1].startswith("progress.partial.broken-") and moved[1].endswith(".csv")
+    assert [p.read_bytes() for p in sorted(out.glob("checkpoint.broken-*"))] == [data]
+    assert read(out / "progress.csv") == good_checkpoint[1]  # trained again from the start
+
+
+def test_whole_batch_is_checked_and_restart_never_touches_a_finished_run(tmp_path, capsys):
+    common = ["--task", "pointreach", "--agent", "ddpg", "--scale", "smoke", "--eta", "0.5"]
+    out = tmp_path / "v"
+    assert main(["train", *common, "--seeds", "1", "--out", str(out)]) == 0
+    finished = (out / "seed1" / "progress.csv").read_bytes()
+    for s in (2, 3):
+        (out / f"seed{s}").mkdir()
+        (out / f"seed{s}" / "checkpoint.pt").write_bytes(b"")
+    capsys.readouterr()
+    assert main(["train", *common, "--seeds", "1,2,3", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(out / "seed2" / "checkpoint.pt") in err and str(out / "seed3" / "checkpoint.pt") in err
+    assert main(["train", *common, "--seeds", "1,2,3", "--restart", "--out", str(out)]) == 0
+    assert (out / "seed1" / "progress.csv").read_bytes() == finished
+    assert not list((out / "seed1").glob("*.broken-*"))
+    assert all((out / f"seed{s}" / "progress.csv").exists() for s in (2, 3))
+
+
+def wait_for_epochs(partial, n, proc, timeout=120):
+    deadline = time.time() + timeout
+    while time.time() < deadline and proc.poll() is None:
+        if partial.exists() and len(partial.read_text().splitlines()) >= 1 + n:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"{partial} did not reach {n} epochs")
+
+
+def test_folder_lock_and_ctrl_c(tmp_path):
+    out = tmp_path / "run"
+    flags = [*BASE, "--epochs", "400", "--out", str(out)]
+    first = cli(*flags)
+    try:
+        wait_for_epochs(out / "progress.partial.csv", 2, first)
+        holder = json.loads((out / "train.lock").read_text())
+        assert holder["pid"] == first.pid and "train" in holder["command"]
+        second = cli(*flags)
+        text = second.communicate(timeout=120)[0]
+        assert second.returncode == 2, text
+        assert f"is being trained by another process (pid {first.pid} on " in text
+        assert "Traceback" not in text
+        first.send_signal(signal.SIGINT)
+        text = first.communicate(timeout=60)[0]
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert first.returncode == 130, text
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text
+    last = text.strip().splitlines()[-1]
+    assert last.startswith("a2 train: interrupted (Ctrl-C); the epoch in progress")
+    assert "is lost. Rerun the same command to resume" in last and "last finished epoch" in last
+    assert not (out / "progress.csv").exists() and (out / "checkpoint.pt").exists()
+    saved = len(read(out / "progress.partial.csv"))
+    again = cli(*flags)  # the same command resumes: the lock went with its holder
+    try:
+        first_line = again.stdout.readline()
+    finally:
+        again.kill()
+        again.communicate(timeout=60)
+    assert first_line.startswith(f"a2 train: resuming 1 run(s) after epoch {saved}/400"), first_line
+
+
+def test_lock_holder_is_named_from_the_lock_file(tmp_path, capsys):
+    import fcntl
+
+    out = tmp_path / "run"
+    out.mkdir()
+    with open(out / "train.lock", "w") as fh:
+        fh.write(json.dumps({"pid": 4242, "host": "nodeX", "command": "a2 train ...", "started": "then"}))
+        fh.flush()
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert main(["train", *BASE, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "being trained by another process (pid 4242 on nodeX, since then, running: a2 train ...)" in err
+    assert main(["train", *BASE, "--out", str(out)]) == 0  # free again once the holder has gone
+
+
+def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
+    from a2.train import CycleReporter
+
+    now, lines = [0.0], []
+    rep = CycleReporter(epochs=10, cycles=50, episodes_per_cycle=16, runs=5, clock=lambda: now[0],
+                        say=lines.append)
+    rep.start_epoch(2)
+    for k, t in enumerate([10, 30, 61, 100, 119, 125], start=1):
+        now[0] = t
+        rep(k)
+    assert len(lines) == 2  # at t = 61 and t = 125
+    assert lines[0] == ("  epoch 3/10: cycle 3/50, 3.9 episodes/s (5 run(s)); epoch ends in ~15.9 min, "
+                        "run(s) in ~2.2 h")  # 61 s / 3 cycles x 47 left; + 7 epochs of 50 cycles
+    assert lines[1].startswith("  epoch 3/10: cycle 6/50, ")
+    rep.end_epoch()
+    assert rep.epoch_seconds == [125]

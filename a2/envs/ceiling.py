@@ -79,6 +79,10 @@ def run(args: argparse.Namespace) -> int:
     problem = check_task(args.task)
     if problem is None and args.episodes < 1:
         problem = f"--episodes must be >= 1, got {args.episodes}"
+    if problem is None:  # last, so that a bad flag above never leaves a folder behind
+        from a2.cli import file_problem
+
+        problem = file_problem(args.out)
     if problem is not None:
         print(f"a2 ceiling: error: {problem}", file=sys.stderr)
         return 2

@@ -3,6 +3,8 @@
 import time
 from pathlib import Path
 
+import pytest
+
 from conftest import job_counts, snakemake
 
 import figspec
@@ -36,9 +38,25 @@ def test_default_dry_run_plans_255_training_runs(workdir):
     counts = job_counts(proc.stdout)
     assert counts["train"] == 51  # batch: variant -> one job per task/agent/variant, 5 seeds each
     assert counts["plot_panel"] == 15 and counts["plot_figure"] == 2
-    assert "255 training runs planned" in proc.stderr
-    assert "--config scale=quick" in proc.stderr  # paper scale suggests a first look
-    assert proc.stderr.count("training runs planned") == 1
+    assert "255 training runs planned by this invocation, in 51 train job(s)" in proc.stdout
+    assert "--config scale=quick" in proc.stdout  # paper scale suggests a first look
+    assert proc.stdout.count("training runs planned") == 1
+    # printed at the very end, below the job list, where a dry run's reader looks
+    assert proc.stdout.index("This was a dry-run") < proc.stdout.index("training runs planned")
+
+
+def test_plan_counts_only_what_this_invocation_trains(workdir, fake_a2):
+    cfg = ("--config", "scale=smoke", "seeds=[11,22]")
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", *cfg)
+    assert "6 training runs planned by this invocation, in 3 train job(s)" in proc.stdout
+    assert "the whole grid: 102 runs" in proc.stdout and "0 finished" in proc.stdout
+    assert proc.stdout.rstrip().splitlines()[-1].startswith("[a2] estimated compute")
+    proc = snakemake(workdir, "-j2", *NO_PROFILE, "fig4a", *cfg)  # a real run: said once, at its start
+    assert proc.stderr.count("6 training runs planned by this invocation") == 1
+    assert proc.stderr.index("training runs planned") < proc.stderr.index("Select jobs to execute")
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4", *cfg)  # fig4a's runs are done now
+    assert "48 training runs planned by this invocation, in 24 train job(s)" in proc.stdout
+    assert "6 finished" in proc.stdout
 
 
 def test_cost_table_gives_core_hour_estimate(workdir):
@@ -47,10 +65,13 @@ def test_cost_table_gives_core_hour_estimate(workdir):
         rows.append(f"{task},{agent},quick,6,60,360")
     (workdir / "config" / "cost_table.csv").write_text("\n".join(rows) + "\n")
     proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scale=quick")
-    assert "255 training runs planned" in proc.stderr
-    assert "25.5 core-hours" in proc.stderr  # 255 runs x 360 s
+    assert "255 training runs planned" in proc.stdout
+    assert "25.5 core-hours" in proc.stdout  # 255 runs x 360 s
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick")
+    assert "15 training runs planned" in proc.stdout and "1.5 core-hours" not in proc.stdout
+    assert "1.50 core-hours" in proc.stdout  # fig4a alone: 15 runs x 360 s
     proc = snakemake(workdir, "-n", *NO_PROFILE)  # paper rows absent
-    assert "estimate unavailable" in proc.stderr
+    assert "estimate unavailable" in proc.stdout
 
 
 def test_bad_config_value_stops_before_any_job(workdir):
@@ -156,3 +177,70 @@ def test_a_batch_job_trains_all_its_runs_with_one_command(workdir, fake_a2):
     out = proc.stdout
     assert "--eta 0.75 --tau 0.3 --seeds 11,22 --scale smoke" in out
     assert "--out results/smoke/runs/griddoorkey15-dqn/eta0.75-tau0.3 " in out
+
+
+# ---------------------------------------------------------------- config/figures.yaml checks
+VANILLA = 'vanilla:    {eta: 0.0,  tau: null, name: vanilla, label: "vanilla (η = 0)",   color: "#1f77b4"}'
+FIG4A = "a: {task: griddoorkey15,     agent: dqn,  study: general, variants: [vanilla, ad, adae]}"
+
+
+@pytest.mark.parametrize("old,new,msg", [
+    (VANILLA, VANILLA + "\n  " + VANILLA, "line 17: key 'vanilla' appears twice in one mapping (first on line 16)"),
+    ("eta: 0.0,  tau: null, name: vanilla", "eta: 1.5,  tau: null, name: vanilla",
+     "variants.vanilla.eta: 1.5 is not allowed; allowed: share of demonstrated episodes: a number in [0, 1]"),
+    ("eta: 0.0,  tau: null, name: vanilla", "eta: 0.0,  tau: 0, name: vanilla",
+     "variants.vanilla.tau: 0 is not allowed; allowed: adaptive-exploration rate tau_S: a number in (0, 1], or null"),
+    ("eta: 0.0,  tau: null, name: vanilla", "eta: 0.0,  tau: 1.5, name: vanilla", "variants.vanilla.tau: 1.5"),
+    ('"vanilla (η = 0)",   color: "#1f77b4"', '"vanilla (η = 0)"',
+     "variants.vanilla: the field 'color' is missing; give a matplotlib colour"),
+    (FIG4A, FIG4A.replace("griddoorkey15,    ", "chestpush,"),
+     "figures.fig4.panels.a.agent: dqn cannot train chestpush (a robot task); allowed: ddpg or sac"),
+    ("b: {task: chestpush,     agent: ddpg", "b: {task: griddoorkey15, agent: ddpg",
+     "figures.fig3.panels.b.agent: ddpg cannot train griddoorkey15 (a grid task); allowed: dqn"),
+    ("chestpush: {title: ChestPush, kind: robot}", "chestpush: {title: ChestPush, kind: arm}",
+     "tasks.chestpush.kind: 'arm' is not allowed; allowed: grid (DQN) or robot (DDPG, SAC)"),
+    ("variants: [vanilla, ad, adae]}", "variants: [vanilla, ad, adea]}", "unknown variant(s) ['adea']"),
+])
+def test_figure_declaration_is_checked_as_a_whole(workdir, old, new, msg):
+    path = workdir / "config" / "figures.yaml"
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(ValueError) as err:
+        figspec.load(path)
+    assert str(path) in str(err.value) and msg in str(err.value), str(err.value)
+
+
+def test_bad_figure_declaration_stops_the_plan(workdir):
+    path = workdir / "config" / "figures.yaml"
+    path.write_text(path.read_text().replace("eta: 0.0,  tau: null, name: vanilla", "eta: 2,  tau: null, name: vanilla"))
+    proc = snakemake(workdir, "-n", *NO_PROFILE, check=False)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0 and "Job stats" not in out
+    assert "Invalid figure declaration" in out and "variants.vanilla.eta: 2 is not allowed" in out
+
+
+def test_negative_seed_is_named_as_such(workdir):
+    for value in ("seeds=[-3]", "seeds=[11,x]", "seeds=-3"):
+        proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", value, check=False)
+        out = proc.stdout + proc.stderr
+        assert proc.returncode != 0 and "Job stats" not in out
+        assert "config key 'seeds': seeds must be non-negative whole numbers" in out, out[-2000:]
+        assert "not of type" not in out
+
+
+def test_report_embeds_what_exists_for_any_target(workdir, fake_a2):
+    cfg = ("--config", "scale=smoke", "seeds=[11]")
+    snakemake(workdir, "-j2", *NO_PROFILE, "fig4a", *cfg)  # one panel built, nothing else
+    for target, name in ((), "all.html"), (("fig4",), "fig4.html"), (("fig3a",), "fig3a.html"):
+        proc = snakemake(workdir, "--report", name, *NO_PROFILE, *target, *cfg, check=False)
+        out = proc.stdout + proc.stderr
+        assert proc.returncode == 0, out[-3000:]
+        assert "marked for report but does not exist" not in out
+        assert "the report embeds the results of the target(s) that exist now" in out
+        assert (workdir / name).stat().st_size > 0
+    assert "fig4a.png" in (workdir / "fig4.html").read_text(errors="replace")
+    assert "fig4a.png" not in (workdir / "fig3a.html").read_text(errors="replace")
+    # with jobs to run, nothing is filtered: the same target still plans every missing panel
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4", *cfg)
+    assert job_counts(proc.stdout)["plot_panel"] == 8

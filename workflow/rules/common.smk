@@ -21,9 +21,16 @@ def _check_config(cfg):
     errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(cfg), key=lambda e: list(e.absolute_path))
     if not errors:
         return
-    lines = []
+    lines, seeds_said = [], False
     for e in errors:
         key = ".".join(str(p) for p in e.absolute_path) or "(top level)"
+        if e.absolute_path and e.absolute_path[0] == "seeds":
+            # one message for every way a seed list can be wrong (a seed, the list, its type)
+            if not seeds_said:
+                lines.append(f"  config key 'seeds': seeds must be non-negative whole numbers, each once, "
+                             f"e.g. --config seeds=[11,22,33]; got {cfg.get('seeds')!r}")
+            seeds_said = True
+            continue
         if e.validator == "enum":
             msg = f"{e.instance!r} is not allowed; allowed values: {', '.join(map(str, e.validator_value))}"
         else:
@@ -36,7 +43,9 @@ def _check_config(cfg):
 if isinstance(config.get("seeds"), (int, str)):
     config["seeds"] = [config["seeds"]]
 if isinstance(config.get("seeds"), list):
-    config["seeds"] = [int(s) if isinstance(s, str) and s.strip().isdigit() else s for s in config["seeds"]]
+    # a signed number becomes an int too, so that `seeds=[-3]` fails as a negative seed, not as text
+    config["seeds"] = [int(s) if isinstance(s, str) and s.strip().lstrip("+-").isdigit() else s
+                       for s in config["seeds"]]
 # `--config allow_partial=true` arrives as the string 'true' (only True/False become booleans).
 for _key, _prop in yaml.safe_load(SCHEMA.read_text())["properties"].items():
     if _prop.get("type") == "boolean" and isinstance(config.get(_key), str):
@@ -67,25 +76,100 @@ wildcard_constraints:
     fig="|".join(FIGURES),
 
 
+def _planned_train_runs():
+    """Runs of the training jobs this invocation will run (None before its DAG exists).
+
+    Only the DAG knows which targets were asked for, so this is read from it: each train
+    rule is one batch of unfinished runs (TRAIN_GROUPS, workflow/rules/train.smk)."""
+    dag = workflow.dag
+    if dag is None:
+        return None
+    groups = {g.name: g for g in TRAIN_GROUPS}
+    jobs = set(dag.needrun_jobs(exclude_finished=False)) | set(dag.finished_jobs)
+    names = sorted({job.rule.name for job in jobs if job.rule.name in groups})
+    return [r for name in names for r in groups[name].runs], len(names)
+
+
 def _announce():
-    core_hours, lacking = figspec.estimate_core_hours(RUNS, SCALE, COST_TABLE, config["train_threads"])
-    msg = [f"[a2] scale={SCALE}: {len(RUNS)} training runs planned "
-           f"({len(SPEC.panels)} panels, {len(SEEDS)} seeds, shared runs counted once)."]
-    if core_hours is not None:
-        msg.append(f"[a2] estimated compute from config/cost_table.csv: {core_hours:,.1f} core-hours.")
+    """The [a2] plan of this invocation: training runs, jobs and core-hours; silent without a DAG."""
+    planned = _planned_train_runs()
+    if planned is None:
+        return
+    runs, jobs = planned
+    finished = sum(Path(r.progress(SCALE)).exists() for r in RUNS)
+    msg = [f"[a2] scale={SCALE}: {len(runs)} training runs planned by this invocation, in {jobs} "
+           f"train job(s) (the whole grid: {len(RUNS)} runs over {len(SPEC.panels)} panels and "
+           f"{len(SEEDS)} seeds, shared runs counted once; {finished} finished)."]
+    core_hours, lacking = figspec.estimate_core_hours(runs, SCALE, COST_TABLE, config["train_threads"])
+    if not runs:
+        pass  # nothing to train: no estimate to give
+    elif core_hours is not None:
+        amount = f"{core_hours:,.1f}" if core_hours >= 10 else f"{core_hours:.2f}"
+        msg.append(f"[a2] estimated compute from config/cost_table.csv: {amount} core-hours.")
     elif not COST_TABLE:
         msg.append("[a2] core-hour estimate unavailable: config/cost_table.csv is missing.")
     else:
         msg.append("[a2] core-hour estimate unavailable: config/cost_table.csv has no "
                    f"{SCALE} row for " + ", ".join(f"{t}-{a}" for t, a in lacking) + ".")
-    if SCALE == "paper":
+    if SCALE == "paper" and runs:
         msg.append("[a2] paper scale is cluster-sized; for a first look run:  "
                    "snakemake -j2 --config scale=quick")
-    print("\n".join(msg), file=sys.stderr)
+    # the stream Snakemake itself uses: stdout for a dry run's job list, stderr for a real run
+    print("\n".join(msg), file=sys.stdout if workflow.dryrun else sys.stderr, flush=True)
+
+
+def _announce_after_dry_run():
+    """A dry run calls no hook, so its plan is printed at exit, below the job list."""
+    if workflow.dryrun and getattr(workflow, "scheduler", None) is not None:
+        _announce()
 
 
 if workflow.is_main_process:
-    _announce()
+    import atexit
+
+    atexit.register(_announce_after_dry_run)
+
+    onstart:
+        _announce()  # a real run: the plan, once the DAG is known and before the first job
+
+
+# -- report-only invocations ------------------------------------------------------
+
+
+def _report_only():
+    """True when this invocation only writes a report (``--report`` without running jobs).
+
+    Snakemake stops a report at the first file marked for it that does not exist, and it
+    tells the Snakefile nothing of the report (that is built after parsing, from the DAG
+    of the targets), so the command line is read; ``--report-after-run`` runs the jobs
+    first, so everything exists by then and nothing is filtered."""
+    args = sys.argv[1:]
+    asked = any(a == "--report" or a.startswith("--report=") for a in args)
+    return asked and "--report-after-run" not in args and workflow.is_main_process
+
+
+REPORT_ONLY = _report_only()
+if REPORT_ONLY:
+    print("[a2] --report: the report embeds the results of the target(s) that exist now; "
+          "build the others first (snakemake -j2 TARGET), then rerun --report.", file=sys.stderr)
+
+
+def built(*groups):
+    """Target files; in a report-only invocation only the groups whose files all exist.
+
+    A group is the files one job writes together (a panel's PDF and PNG), so that no job
+    whose report file is missing enters the report's DAG."""
+    out = {}
+    for group in groups:
+        files = [group] if isinstance(group, str) else list(group)
+        if not REPORT_ONLY or all(Path(f).exists() for f in files):
+            out.update(dict.fromkeys(files))  # a file shared by two groups is listed once
+    return list(out)
+
+
+def built_figures(scale, ids, exts=("pdf", "png")):
+    """``figure_outputs`` of the panels or figures ``ids``, each kept or dropped whole (``built``)."""
+    return built(*[figure_outputs(scale, [i], exts) for i in ids])
 
 
 # -- resources and paths --------------------------------------------------------
@@ -137,3 +221,33 @@ def render_outputs(scale):
 
 def paper_output(scale):
     return f"results/{scale}/paper/a2_sheet.pdf" if HAVE_LATEXMK else f"results/{scale}/paper/HOW_TO_BUILD.txt"
+
+
+# What each target needs, through ``built``: in a report-only invocation a group is kept
+# only when its files and the report files of the jobs upstream of it all exist.
+
+
+def _figure_tables(scale):
+    return [f"results/{scale}/{f}.csv" for f in FIGURES]
+
+
+def built_stats(scale):
+    return built([f"results/{scale}/stats.csv", f"results/{scale}/stats.md", *_figure_tables(scale)])
+
+
+def built_claims(scale):
+    return built([f"results/{scale}/claims.md", f"results/{scale}/claims.html", *_figure_tables(scale)])
+
+
+def built_analysis(scale):
+    if not REPORT_ONLY:
+        return analysis_outputs(scale)
+    return (built(*_figure_tables(scale)) + built_stats(scale) + built_claims(scale)
+            + built([f"results/{scale}/cost.csv", f"results/{scale}/cost.md"]))
+
+
+def built_paper(scale):
+    if not HAVE_LATEXMK:
+        return built(paper_output(scale))
+    pngs = [f"figures/{scale}/{i}.png" for i in PANELS + FIGURES]
+    return built([paper_output(scale), f"results/{scale}/claims.html", *_figure_tables(scale), *pngs])

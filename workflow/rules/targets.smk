@@ -13,16 +13,18 @@ localrules:
 
 # Named targets:  snakemake fig3 | fig4 | fig3a .. fig4i | stats | claims | cost |
 #                 report_assets | paper | ceilings | runs
+# Their inputs go through built*() (common.smk): all of them when jobs run; with
+# `--report` alone only what exists, so a report of any target embeds what was built.
 
 
 rule fig3:
     input:
-        figure_outputs(SCALE, ["fig3"] + [p.id for p in SPEC.panels_of("fig3")]),
+        built_figures(SCALE, ["fig3"] + [p.id for p in SPEC.panels_of("fig3")]),
 
 
 rule fig4:
     input:
-        figure_outputs(SCALE, ["fig4"] + [p.id for p in SPEC.panels_of("fig4")]),
+        built_figures(SCALE, ["fig4"] + [p.id for p in SPEC.panels_of("fig4")]),
 
 
 for _panel in PANELS:
@@ -31,7 +33,7 @@ for _panel in PANELS:
         name:
             _panel
         input:
-            figure_outputs(SCALE, [_panel]),
+            built_figures(SCALE, [_panel]),
 
 
 rule runs:
@@ -47,13 +49,12 @@ rule ceilings:
 
 rule stats:
     input:
-        f"results/{SCALE}/stats.csv",
-        f"results/{SCALE}/stats.md",
+        built_stats(SCALE),
 
 
 rule claims:
     input:
-        f"results/{SCALE}/claims.md",
+        built_claims(SCALE),
 
 
 rule cost:
@@ -64,11 +65,11 @@ rule cost:
 rule report_assets:
     """Everything `snakemake --report` embeds."""
     input:
-        [f"figures/{SCALE}/{i}.png" for i in PANELS + FIGURES],
-        [f"results/{SCALE}/{f}.csv" for f in FIGURES],
-        f"results/{SCALE}/claims.html",
+        built(*[f"figures/{SCALE}/{i}.png" for i in PANELS + FIGURES]),
+        built(*[f"results/{SCALE}/{f}.csv" for f in FIGURES]),
+        built_claims(SCALE),
 
 
 rule paper:
     input:
-        paper_output(SCALE),
+        built_paper(SCALE),

@@ -9,6 +9,7 @@ properties:
     enum: [paper, quick, smoke]
     default: paper
   seeds:
+    description: the seeds of every curve, non-negative whole numbers, each once
     type: array
     items: {type: integer, minimum: 0}
     minItems: 1

@@ -166,8 +166,98 @@ class FigureSpec:
         return sorted(out)
 
 
+# -- reading and checking config/figures.yaml ----------------------------------
+
+SCHEMA = Path(__file__).resolve().parents[1] / "schemas" / "figures.schema.yaml"
+AGENT_KIND = {"dqn": "grid", "ddpg": "robot", "sac": "robot"}
+"""The task kind each agent can act in (DQN: discrete grid actions; DDPG, SAC: continuous)."""
+
+
+class UniqueKeyLoader(yaml.SafeLoader):
+    """A SafeLoader that refuses a key repeated in one mapping (PyYAML keeps the last one
+    silently, so a copy-pasted variant or panel would replace the first without a word)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise ValueError(f"{self.name}: line {line}: key {key!r} appears twice in one mapping "
+                                 f"(first on line {seen[key]}); keep one of them")
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def read_yaml(path: Path) -> object:
+    with Path(path).open(encoding="utf-8") as fh:
+        loader = UniqueKeyLoader(fh)
+        loader.name = str(path)
+        try:
+            return loader.get_single_data()
+        finally:
+            loader.dispose()
+
+
+def schema_problems(raw: object) -> list[str]:
+    """One line per place where ``raw`` breaks workflow/schemas/figures.schema.yaml."""
+    import jsonschema
+
+    schema = yaml.safe_load(SCHEMA.read_text())
+    errors = jsonschema.Draft202012Validator(schema).iter_errors(raw)
+    lines = []
+    for e in sorted(errors, key=lambda e: [str(x) for x in e.absolute_path]):
+        key = ".".join(str(x) for x in e.absolute_path) or "(top level)"
+        sub = e.schema if isinstance(e.schema, dict) else {}
+        if e.validator == "required":
+            missing = [f for f in e.validator_value if not isinstance(e.instance, dict) or f not in e.instance]
+            field = missing[0] if missing else "?"
+            allowed = sub.get("properties", {}).get(field, {}).get("description", "")
+            lines.append(f"{key}: the field {field!r} is missing" + (f"; give {allowed}" if allowed else ""))
+        elif e.validator == "additionalProperties" and sub.get("additionalProperties") is False:
+            extra = sorted(set(e.instance) - set(sub.get("properties", {})))
+            lines.append(f"{key}: unknown field(s) {', '.join(map(repr, extra))}; allowed: "
+                         f"{', '.join(sub.get('properties', {}))}")
+        else:
+            allowed = sub.get("description")
+            lines.append(f"{key}: {e.instance!r} is not allowed" + (f"; allowed: {allowed}" if allowed else
+                                                                    f" ({e.message})"))
+    return lines
+
+
+def link_problems(raw: dict) -> list[str]:
+    """Rules between sections: known variants and tasks, the agent fits the task's kind."""
+    lines = []
+    for fig, f in raw["figures"].items():
+        for letter, p in f["panels"].items():
+            key = f"figures.{fig}.panels.{letter}"
+            unknown = [v for v in p["variants"] if v not in raw["variants"]]
+            if unknown:
+                lines.append(f"{key}.variants: unknown variant(s) {unknown}; allowed: the ids of the "
+                             f"variants: section ({', '.join(raw['variants'])})")
+            task = raw["tasks"].get(p["task"])
+            if task is None:
+                lines.append(f"{key}.task: unknown task {p['task']!r}; allowed: {', '.join(raw['tasks'])}")
+            elif AGENT_KIND[p["agent"]] != task["kind"]:
+                fits = [a for a, k in AGENT_KIND.items() if k == task["kind"]]
+                lines.append(f"{key}.agent: {p['agent']} cannot train {p['task']} (a {task['kind']} task); "
+                             f"allowed: {' or '.join(fits)}")
+    return lines
+
+
+def check(raw: object, path: Path) -> None:
+    """Raise one ValueError listing every problem of the declaration, naming file and key."""
+    problems = schema_problems(raw)
+    if not problems:
+        problems = link_problems(raw)  # only meaningful once the shape is right
+    if problems:
+        raise ValueError(f"Invalid figure declaration {path}:\n" + "\n".join(f"  {x}" for x in problems))
+
+
 def load(path: str | Path) -> FigureSpec:
-    raw = yaml.safe_load(Path(path).read_text())
+    """The figure declaration, checked as a whole (see ``check``) before anything uses it."""
+    raw = read_yaml(Path(path))
+    check(raw, Path(path))
     variants = {}
     for vid, v in raw["variants"].items():
         tau = v.get("tau")
@@ -181,11 +271,6 @@ def load(path: str | Path) -> FigureSpec:
     panels = []
     for fig, f in raw["figures"].items():
         for letter, p in f["panels"].items():
-            unknown = [v for v in p["variants"] if v not in variants]
-            if unknown:
-                raise ValueError(f"{path}: panel {fig}{letter} names unknown variants {unknown}")
-            if p["task"] not in tasks:
-                raise ValueError(f"{path}: panel {fig}{letter} names unknown task {p['task']!r}")
             t = tasks[p["task"]]
             panels.append(Panel(fig, letter, p["task"], p["agent"], p["study"],
                                 tuple(variants[v] for v in p["variants"]),

@@ -1,0 +1,193 @@
+"""``a2 status [RESULTS_DIR]``: one table of every run folder under a results tree.
+
+A run folder is a folder holding ``run.json`` (``a2 train`` writes it before the first
+epoch). Each gets one state:
+
+    finished     progress.csv exists
+    running      its train.lock is held by a live process (the holder's pid is shown)
+    interrupted  no live holder and not finished: rerun its command to resume
+                 (from checkpoint.pt, or from the start when no epoch was saved)
+    broken       run.json or checkpoint.pt cannot be read (``a2 train --restart`` for the latter)
+
+plus the epoch reached (of the run's ``epochs``), the last ``test_success``, the core-hours
+spent (``wall_s`` x threads / batch size: a batch shares its process between its runs) and an
+estimate of the core-hours left (the run's own rate per epoch x epochs left). Nothing is
+written and no lock is taken for longer than a probe; the command never needs torch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import sys
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from a2.train import LOCK_NAME
+
+STATES = ("finished", "running", "interrupted", "broken")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("results_dir", nargs="?", default="results", metavar="RESULTS_DIR",
+                   help="folder searched for run folders (default: results)")
+
+
+@dataclass
+class RunStatus:
+    path: Path
+    state: str
+    epoch: int | None = None
+    epochs: int | None = None
+    success: float | None = None
+    spent_h: float | None = None
+    left_h: float | None = None
+    note: str = ""
+
+
+def lock_holder(folder: Path) -> str | None:
+    """The holder's pid when a live process holds the folder's lock, else None.
+
+    The probe takes a shared lock without waiting and drops it at once; it never creates
+    the lock file, so folders of older runs are left as they are."""
+    import fcntl
+
+    lock = folder / LOCK_NAME
+    try:
+        fd = os.open(lock, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        try:
+            return str(json.loads(lock.read_text()).get("pid", "?"))
+        except (OSError, ValueError, AttributeError):
+            return "?"
+    finally:
+        os.close(fd)  # also drops the probe's lock when it was granted
+    return None
+
+
+def checkpoint_problem(path: Path) -> str | None:
+    """A cheap look at checkpoint.pt: torch writes a zip archive, so an empty, truncated or
+    foreign file has no readable zip directory (``a2 train`` reads it fully before training)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            z.namelist()
+    except (OSError, zipfile.BadZipFile, ValueError) as err:
+        return f"checkpoint.pt unreadable ({type(err).__name__}); a2 train --restart moves it aside"
+    return None
+
+
+def last_row(path: Path) -> tuple[int, dict[str, str] | None]:
+    """Number of rows and the last row of a progress CSV (0, None when absent or empty)."""
+    try:
+        with path.open(newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except (OSError, csv.Error, UnicodeDecodeError):
+        return 0, None
+    return len(rows), (rows[-1] if rows else None)
+
+
+def costs(info: dict[str, Any], done: int, row: dict[str, str] | None) -> tuple[float | None, float | None]:
+    """(core-hours spent, core-hours left) of one run; None where it cannot be told."""
+    try:
+        wall = float(row["wall_s"]) if row else 0.0
+        share = float(info.get("threads", 1)) / max(1, int(info["batch"]["size"]))
+    except (KeyError, TypeError, ValueError):
+        return None, None
+    spent = wall * share / 3600.0
+    epochs = info.get("epochs")
+    if not isinstance(epochs, int) or done == 0:
+        return spent, (0.0 if isinstance(epochs, int) and done >= epochs else None)
+    return spent, spent / done * max(0, epochs - done)
+
+
+def inspect(folder: Path) -> RunStatus:
+    """The state of one run folder (one holding run.json)."""
+    try:
+        info = json.loads((folder / "run.json").read_text())
+        if not isinstance(info, dict):
+            raise ValueError("not a JSON object")
+    except (OSError, ValueError) as err:
+        return RunStatus(folder, "broken", note=f"run.json unreadable ({type(err).__name__})")
+    epochs = info.get("epochs") if isinstance(info.get("epochs"), int) else None
+    if (folder / "progress.csv").exists():
+        done, row = last_row(folder / "progress.csv")
+        state, note = "finished", ""
+    else:
+        done, row = last_row(folder / "progress.partial.csv")
+        holder = lock_holder(folder)
+        ckpt = folder / "checkpoint.pt"
+        problem = checkpoint_problem(ckpt) if holder is None and ckpt.exists() else None
+        if holder is not None:
+            state, note = "running", f"pid {holder}"
+        elif problem is not None:
+            state, note = "broken", problem
+        else:
+            state = "interrupted"
+            note = "rerun its command to resume" if ckpt.exists() else "no epoch saved; rerun its command"
+    spent, left = costs(info, done, row)
+    if state == "finished":
+        left = 0.0
+    success = None
+    if row and row.get("test_success") not in (None, ""):
+        try:
+            success = float(row["test_success"])
+        except ValueError:
+            pass
+    return RunStatus(folder, state, done, epochs, success, spent, left, note)
+
+
+def find_runs(root: Path) -> list[Path]:
+    """Every folder under ``root`` (itself included) that holds a run.json, sorted."""
+    found = []
+    for here, dirs, files in os.walk(root):
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        if "run.json" in files:
+            found.append(Path(here))
+    return sorted(found)
+
+
+def hours(x: float | None) -> str:
+    return "?" if x is None else f"{x:.2f}"
+
+
+def table(statuses: list[RunStatus], root: Path) -> str:
+    """The table, then one line of totals per state and of core-hours."""
+    head = ("run", "state", "epoch", "test_success", "core-h spent", "core-h left", "note")
+    rows = [head]
+    for s in statuses:
+        rel = str(s.path.relative_to(root)) if s.path != root else "."
+        epoch = "" if s.epoch is None else f"{s.epoch}/{'?' if s.epochs is None else s.epochs}"
+        succ = "" if s.success is None else f"{s.success:.2f}"
+        rows.append((rel, s.state, epoch, succ, hours(s.spent_h), hours(s.left_h), s.note))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(head) - 1)]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1] for r in rows]
+    counts = ", ".join(f"{sum(s.state == st for s in statuses)} {st}" for st in STATES)
+    spent = sum(s.spent_h or 0.0 for s in statuses)
+    left = sum(s.left_h or 0.0 for s in statuses)
+    unknown = sum(s.left_h is None for s in statuses)
+    lines.append(f"{len(statuses)} runs under {root}: {counts}")
+    lines.append(f"core-hours: {spent:.2f} spent, about {left:.2f} left"
+                 + (f" (not counting {unknown} run(s) with no finished epoch to time)" if unknown else ""))
+    return "\n".join(line.rstrip() for line in lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    root = Path(args.results_dir)
+    if not root.is_dir():
+        print(f"a2 status: error: {root} is not a folder; give the results folder "
+              "(default: results, as the workflow writes it)", file=sys.stderr)
+        return 2
+    statuses = [inspect(folder) for folder in find_runs(root)]
+    if not statuses:
+        print(f"a2 status: no run folders (folders holding run.json) under {root}")
+        return 0
+    print(table(statuses, root))
+    return 0

@@ -1,0 +1,102 @@
+"""``a2 status``: the state of every run folder of a tree, on folders made by hand."""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from a2.cli import main
+from a2.status import find_runs, inspect
+
+HEADER = "epoch,env_steps,grad_steps,wall_s,test_success\n"
+
+
+def make_run(folder: Path, epochs: int = 10, batch: int = 2, rows: int = 0, final: bool = False,
+             wall_per_epoch: float = 360.0, checkpoint: bytes | None = None) -> Path:
+    """A run folder as a2 train leaves it: run.json, progress rows, maybe a checkpoint."""
+    folder.mkdir(parents=True)
+    (folder / "run.json").write_text(json.dumps({"epochs": epochs, "threads": 1,
+                                                 "batch": {"size": batch, "runs": []}}))
+    body = "".join(f"{e},{e * 10},{e * 5},{e * wall_per_epoch},{e / 10}\n" for e in range(1, rows + 1))
+    (folder / ("progress.csv" if final else "progress.partial.csv")).write_text(HEADER + body)
+    if checkpoint is not None:
+        (folder / "checkpoint.pt").write_bytes(checkpoint)
+    return folder
+
+
+def zip_bytes(tmp_path: Path) -> bytes:
+    """A stand-in for a good checkpoint: torch.save writes a zip archive."""
+    path = tmp_path / "ok.zip"
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("archive/data.pkl", b"state")
+    return path.read_bytes()
+
+
+@pytest.fixture
+def tree(tmp_path):
+    root = tmp_path / "results"
+    good = zip_bytes(tmp_path)
+    make_run(root / "quick/runs/a/seed1", rows=10, final=True)
+    make_run(root / "quick/runs/a/seed2", rows=4, checkpoint=good)
+    make_run(root / "quick/runs/a/seed3", rows=3, checkpoint=good)
+    make_run(root / "quick/runs/b/seed1", rows=2, checkpoint=b"")
+    bad = root / "quick/runs/b/seed2"
+    bad.mkdir(parents=True)
+    (bad / "run.json").write_text("{not json")
+    (root / "quick/logs").mkdir()  # not a run folder: ignored
+    return root
+
+
+def test_every_state_is_told_apart(tree):
+    seed3 = tree / "quick/runs/a/seed3"
+    with open(seed3 / "train.lock", "w") as fh:
+        fh.write(json.dumps({"pid": 777, "host": "h", "command": "a2 train", "started": "t"}))
+        fh.flush()
+        fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        got = {p.relative_to(tree).as_posix(): inspect(p) for p in find_runs(tree)}
+    assert {k: s.state for k, s in got.items()} == {
+        "quick/runs/a/seed1": "finished", "quick/runs/a/seed2": "interrupted",
+        "quick/runs/a/seed3": "running", "quick/runs/b/seed1": "broken", "quick/runs/b/seed2": "broken"}
+    run = got["quick/runs/a/seed3"]
+    assert (run.epoch, run.epochs, run.success, run.note) == (3, 10, 0.3, "pid 777")
+    # 3 epochs x 360 s of a batch of 2 -> 0.15 core-hours; 0.05 per epoch x 7 left
+    assert run.spent_h == pytest.approx(0.15) and run.left_h == pytest.approx(0.35)
+    assert got["quick/runs/a/seed1"].left_h == 0 and got["quick/runs/a/seed1"].spent_h == pytest.approx(0.5)
+    assert "--restart" in got["quick/runs/b/seed1"].note
+    assert "run.json unreadable" in got["quick/runs/b/seed2"].note
+    # once the holder has gone, the same folder is resumable
+    assert inspect(seed3).state == "interrupted" and "resume" in inspect(seed3).note
+
+
+def test_cli_table_and_totals(tree, capsys):
+    assert main(["status", str(tree)]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    assert lines[0].split()[:4] == ["run", "state", "epoch", "test_success"]
+    row = next(line for line in lines if line.startswith("quick/runs/a/seed2"))
+    assert row.split()[:6] == ["quick/runs/a/seed2", "interrupted", "4/10", "0.40", "0.20", "0.30"]
+    assert "5 runs under" in out and "1 finished, 0 running, 2 interrupted, 2 broken" in out
+    # spent: 0.5 + 0.2 + 0.15 + 0.1; left: 0.3 + 0.35 + 0.4 (broken runs are still timed)
+    assert "core-hours: 0.95 spent, about 1.05 left (not counting 1 run(s)" in out
+
+
+def test_missing_folder_and_empty_tree(tmp_path, capsys):
+    assert main(["status", str(tmp_path / "nope")]) == 2
+    assert "is not a folder" in capsys.readouterr().err
+    assert main(["status", str(tmp_path)]) == 0
+    assert "no run folders" in capsys.readouterr().out
+
+
+def test_a_real_torch_checkpoint_passes_the_cheap_look(tmp_path):
+    torch = pytest.importorskip("torch")
+    from a2.files import write_torch
+    from a2.status import checkpoint_problem
+
+    write_torch(tmp_path / "checkpoint.pt", {"trainer": {"epoch": 1}, "x": torch.zeros(3)})
+    assert checkpoint_problem(tmp_path / "checkpoint.pt") is None
+    (tmp_path / "cut.pt").write_bytes((tmp_path / "checkpoint.pt").read_bytes()[:-40])
+    assert "unreadable" in checkpoint_problem(tmp_path / "cut.pt")

@@ -1,0 +1,104 @@
+# The figure declaration (config/figures.yaml), checked by workflow/scripts/figspec.py
+# before anything is planned. Each `description` is what an error message shows as the
+# allowed values; rules that link sections (a panel's variants and task exist, DQN only
+# on grid tasks) are checked in figspec.py.
+$schema: "https://json-schema.org/draft/2020-12/schema"
+description: "a mapping with three sections: variants, tasks, figures"
+type: object
+additionalProperties: false
+required: [variants, tasks, figures]
+properties:
+  variants:
+    description: "a mapping: variant id -> {eta, tau, name, label, color}"
+    type: object
+    minProperties: 1
+    additionalProperties:
+      description: "a variant: {eta, tau, name, label, color}"
+      type: object
+      additionalProperties: false
+      required: [eta, tau, name, label, color]
+      properties:
+        eta:
+          description: "share of demonstrated episodes: a number in [0, 1] (0 = vanilla)"
+          type: number
+          minimum: 0
+          maximum: 1
+        tau:
+          description: "adaptive-exploration rate tau_S: a number in (0, 1], or null for none"
+          type: [number, "null"]
+          exclusiveMinimum: 0
+          maximum: 1
+        name:
+          description: "legend family name (vanilla, AD, ADAE): a non-empty string"
+          type: string
+          minLength: 1
+        label:
+          description: "value-level legend label: a non-empty string"
+          type: string
+          minLength: 1
+        color:
+          description: "a matplotlib colour, e.g. \"#1f77b4\""
+          type: string
+          minLength: 1
+  tasks:
+    description: "a mapping: task name -> {title, kind}"
+    type: object
+    minProperties: 1
+    additionalProperties:
+      description: "a task: {title, kind}"
+      type: object
+      additionalProperties: false
+      required: [title, kind]
+      properties:
+        title:
+          description: "panel title: a non-empty string"
+          type: string
+          minLength: 1
+        kind:
+          description: "grid (DQN) or robot (DDPG, SAC)"
+          enum: [grid, robot]
+  figures:
+    description: "a mapping: figure id -> {title, columns, legend, panels}"
+    type: object
+    minProperties: 1
+    additionalProperties:
+      description: "a figure: {title, columns, legend, panels}"
+      type: object
+      additionalProperties: false
+      required: [title, columns, legend, panels]
+      properties:
+        title:
+          description: "figure title: a string"
+          type: string
+        columns:
+          description: "panels per row: a whole number >= 1"
+          type: integer
+          minimum: 1
+        legend:
+          description: "which variant field the legend shows: name or label"
+          enum: [name, label]
+        panels:
+          description: "a mapping: panel letter -> {task, agent, study, variants}"
+          type: object
+          minProperties: 1
+          additionalProperties:
+            description: "a panel: {task, agent, study, variants}"
+            type: object
+            additionalProperties: false
+            required: [task, agent, study, variants]
+            properties:
+              task:
+                description: "a task name of the tasks: section"
+                type: string
+              agent:
+                description: "dqn (grid tasks), ddpg or sac (robot tasks)"
+                enum: [dqn, ddpg, sac]
+              study:
+                description: "eta, tau or general"
+                enum: [eta, tau, general]
+              variants:
+                description: "a non-empty list of variant ids of the variants: section, each once"
+                type: array
+                minItems: 1
+                uniqueItems: true
+                items: {type: string}
