@@ -12,9 +12,9 @@ from a2.envs.rollout import RandomPolicy, run_episode
 
 TASKS = ["chestpush", "chestpickandplace", "blockstack"]
 DIMS = {  # (obs, goal, action, subgoals, threshold)
-    "chestpush": (23, 7, 3, 3, 0.05),
-    "chestpickandplace": (25, 8, 4, 4, 0.03),
-    "blockstack": (38, 10, 4, 4, 0.03),
+    "chestpush": (26, 7, 3, 3, 0.05),
+    "chestpickandplace": (28, 8, 4, 4, 0.03),
+    "blockstack": (41, 10, 4, 4, 0.03),
 }
 
 
@@ -248,3 +248,17 @@ def test_solver_succeeds_and_random_does_not(task_env):
     assert wins >= 9, f"{task}: scripted solver won {wins}/10"
     rand = RandomPolicy(env, seed=0)
     assert sum(run_episode(env, rand, 100 + s).success for s in range(10)) == 0
+
+
+def test_the_commanded_points_lead_is_observed(task_env):
+    # the last 3 observation entries are the controller's target minus the gripper position:
+    # 0 at reset, and after pushing one way the target runs ahead of the gripper
+    task, env = task_env
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(obs["observation"][-3:], 0.0, atol=2e-3)
+    a = np.zeros(env.action_space.shape, np.float32)
+    a[2] = 1.0  # up
+    obs, *_ = env.step(a)
+    u = env.unwrapped
+    np.testing.assert_allclose(obs["observation"][-3:], u._target - u.grip_pos, atol=1e-6)
+    assert obs["observation"][-1] > 0.01  # the target leads upwards

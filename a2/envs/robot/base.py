@@ -6,6 +6,8 @@ is the Panda's ``panda_grasptarget`` link (the point between the finger pads), a
 commanded to point straight down with the fingers closing along the world y axis.
 
 One env step = one IK solve + ``n_substeps`` (20) physics steps of 0.002 s = 0.04 s.
+Every task's observation ends with the commanded point minus the gripper position (3):
+the controller's target, which accumulates the displacement actions, is then observed.
 The arm is driven by position motors towards the IK solution of
 ``clip(gripper + 0.05 * action[:3], workspace)``; the gripper command (grasping tasks)
 sets the finger opening target: +1 closes, -1 opens fully (8 cm), values between are
@@ -236,7 +238,10 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
         self._achieved = achieved.astype(np.float32)
         self._subgoals = subgoals.astype(np.float32)
         return {
-            "observation": self._obs_vec.astype(np.float32),
+            # the commanded point's lead on the gripper ends the observation: the controller's
+            # target accumulates actions (up to max_lead ahead), so without it the effect of an
+            # action would depend on a hidden state
+            "observation": np.concatenate([self._obs_vec, self._target - self.grip_pos]).astype(np.float32),
             "achieved_goal": self._achieved.copy(),
             "desired_goal": self._subgoals[self.goal_index].copy(),
         }

@@ -7,7 +7,7 @@ blocks and spot are at least 10 cm apart.
 
 Action (4): end-effector displacement (x 0.05 m) and the gripper command (+1 closes, -1 opens).
 
-Observation (38): gripper xyz (3), gripper velocity (3), finger width and its rate (2), then for
+Observation (41): gripper xyz (3), gripper velocity (3), finger width and its rate (2), then for
 block 0 and block 1: xyz (3), block - gripper (3), euler angles (3), linear (3) and angular (3)
 velocity. Which block is the base is told by the desired goal only.
 

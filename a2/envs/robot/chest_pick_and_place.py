@@ -7,7 +7,7 @@ its top. At its end stop the lid latches open. One 3 cm block starts on the tabl
 
 Action (4): end-effector displacement (x 0.05 m) and the gripper command (+1 closes, -1 opens).
 
-Observation (25): gripper xyz (3), gripper velocity (3), finger width and its rate (2),
+Observation (28): gripper xyz (3), gripper velocity (3), finger width and its rate (2),
 block xyz (3), block - gripper (3), block euler angles (3), block linear (3) and angular (3)
 velocity, lid position and velocity (2).
 

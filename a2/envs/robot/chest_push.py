@@ -10,7 +10,7 @@ episode). One 3 cm block starts on the table between the robot and the chest.
 
 Action (3): end-effector displacement (x 0.05 m); the gripper stays closed.
 
-Observation (23): gripper xyz (3), gripper velocity (3), block xyz (3), block - gripper (3),
+Observation (26): gripper xyz (3), gripper velocity (3), block xyz (3), block - gripper (3),
 block euler angles (3), block linear (3) and angular (3) velocity, door position and velocity (2).
 
 Goal (7): [door position (m, 0 closed .. 0.14 open), block xyz, gripper xyz]. Threshold 0.05.
