@@ -70,7 +70,7 @@ def check_task(task: str) -> str | None:
             importlib.import_module(module)
         except ModuleNotFoundError as err:
             if err.name and module.startswith(err.name):
-                return f"task {task!r} is registered but its module {module!r} does not exist yet"
+                return f"task {task!r} is registered but its module {module!r} cannot be found (broken install?)"
             raise
     return None
 
