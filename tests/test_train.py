@@ -23,6 +23,17 @@ def read(path):
         return [{k: v for k, v in r.items() if k not in WALL} for r in csv.DictReader(f)]
 
 
+def kill_after_epochs(proc, partial, n):
+    """SIGKILL ``proc`` once ``partial`` holds ``n`` epoch rows (or after two minutes)."""
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        if partial.exists() and len(partial.read_text().splitlines()) >= 1 + n:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(30)
+
+
 def cli(*args):
     env = {**os.environ, "PYTHONHASHSEED": "0"}
     return subprocess.Popen([sys.executable, "-m", "a2", "train", *args], env=env,
@@ -96,15 +107,8 @@ def test_determinism_and_resume_after_sigkill(tmp_path):
     assert len(ref) == 15 and read(b / "progress.csv") == ref  # same command + seed: same rows
 
     c = tmp_path / "c"
-    pc = cli(*flags, "--out", str(c))
     partial = c / "progress.partial.csv"
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        if partial.exists() and len(partial.read_text().splitlines()) >= 1 + 3:
-            break
-        time.sleep(0.05)
-    pc.send_signal(signal.SIGKILL)
-    pc.wait(30)
+    kill_after_epochs(cli(*flags, "--out", str(c)), partial, 3)
     assert not (c / "progress.csv").exists(), "killed run must not look finished"
     done = len(read(partial))
     assert 3 <= done < 15
@@ -153,15 +157,7 @@ def test_batch_resume_after_sigkill(tmp_path):
     flags = ["--task", "pointreach", "--agent", "sac", "--scale", "smoke", "--epochs", "12", *MIXED]
     ref, c = tmp_path / "ref", tmp_path / "c"
     assert cli(*flags, "--out", str(ref)).wait(180) == 0
-    pc = cli(*flags, "--out", str(c))
-    partial = c / SOLO[2][0] / "progress.partial.csv"
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        if partial.exists() and len(partial.read_text().splitlines()) >= 1 + 3:
-            break
-        time.sleep(0.05)
-    pc.send_signal(signal.SIGKILL)
-    pc.wait(30)
+    kill_after_epochs(cli(*flags, "--out", str(c)), c / SOLO[2][0] / "progress.partial.csv", 3)
     assert not any((c / sub / "progress.csv").exists() for sub, _ in SOLO)
     pr = cli(*flags, "--out", str(c))
     text = pr.communicate(timeout=180)[0]
