@@ -1,0 +1,28 @@
+"""The committed paper-scale results redraw their figure without training anything."""
+
+import shutil
+
+from conftest import REPO, copy_workflow, job_counts, snakemake
+
+
+NO_PROFILE = ("--workflow-profile", "none")
+
+
+def test_fig4a_redraws_from_the_committed_runs_without_training(tmp_path, spec):
+    runs = spec.panel_runs(spec.panel("fig4a"), [11, 22, 33, 44, 55])
+    missing = [r.progress("paper") for r in runs if not (REPO / r.progress("paper")).exists()]
+    assert not missing, f"committed paper-scale runs of fig4a are missing: {missing}"
+    wd = copy_workflow(tmp_path / "wf")
+    for r in runs:
+        shutil.copytree(REPO / r.dir("paper"), wd / r.dir("paper"))
+    ceiling = "results/paper/ceiling/griddoorkey15.json"
+    (wd / ceiling).parent.mkdir(parents=True)
+    shutil.copy2(REPO / ceiling, wd / ceiling)
+    proc = snakemake(wd, "-n", *NO_PROFILE, "fig4a")
+    counts = job_counts(proc.stdout)
+    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0, proc.stdout[-2000:]
+    assert counts["plot_panel"] == 1 and counts["aggregate_panel"] == 1
+    snakemake(wd, "-j2", *NO_PROFILE, "fig4a")
+    assert (wd / "figures/paper/fig4a.png").stat().st_size > 10_000
+    tidy = (wd / "results/paper/tidy/fig4a.csv").read_text().splitlines()
+    assert len(tidy) == 1 + 15 * 31  # header + 15 runs x 31 epochs
