@@ -27,6 +27,10 @@ allow_partial: false
 # panel = all runs of a panel, none = one run per job. Only runs that are not finished
 # yet are grouped, so adding a seed later trains just the new runs.
 batch: variant
+# Split a larger batch into near-equal parts of at most this many runs (0 = no limit).
+# On 2 cores, fig4a (15 runs) trains fastest as `--config batch=panel batch_max_runs=8`:
+# two batches of 8 and 7, one per core.
+batch_max_runs: 0
 
 # Dashed ceiling line = success share of the scripted solver (a2 ceiling).
 ceiling: true

@@ -24,3 +24,14 @@ def test_every_batch_writes_exactly_the_declared_run_folders(spec, mode):
     assert sorted(r for g in groups for r in g.runs) == sorted(runs)  # each run in one batch
     for g in groups:
         assert folders_a2_writes(g, "paper") == [r.dir("paper") for r in g.runs], g.name
+
+
+def test_a_large_batch_is_split_into_near_equal_parts(spec):
+    runs = spec.panel_runs(spec.panel("fig4a"), [11, 22, 33, 44, 55])
+    groups = figspec.train_groups(spec, runs, "panel", max_runs=8)
+    assert sorted(len(g.runs) for g in groups) == [7, 8]
+    assert sorted(r for g in groups for r in g.runs) == sorted(runs)
+    assert len({g.name for g in groups}) == 2
+    for g in groups:  # parts still write exactly their runs' folders
+        assert folders_a2_writes(g, "paper") == [r.dir("paper") for r in g.runs]
+    assert len(figspec.train_groups(spec, runs, "variant", max_runs=8)) == 3  # 5-run groups stay whole

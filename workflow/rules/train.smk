@@ -15,7 +15,7 @@
 # run directory.
 
 TRAIN_GROUPS = figspec.train_groups(SPEC, [r for r in RUNS if not Path(r.progress(SCALE)).exists()],
-                                    config["batch"])
+                                    config["batch"], config["batch_max_runs"])
 
 
 def _group_runtime(group):

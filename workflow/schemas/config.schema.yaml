@@ -30,6 +30,11 @@ properties:
     description: "how training runs are grouped into one a2 train process (a batch): variant = all seeds of one task/agent/variant, panel = all runs of a panel, none = one run per job"
     enum: [variant, panel, none]
     default: variant
+  batch_max_runs:
+    description: "split a batch of more runs into near-equal parts of at most this many (0 = no limit)"
+    type: integer
+    minimum: 0
+    default: 0
   ceiling:
     type: boolean
     default: true

@@ -112,8 +112,12 @@ class TrainGroup:
         return " ".join(f"--run eta={r.eta},tau={r.tau},seed={r.seed}" for r in self.runs)
 
 
-def train_groups(spec: "FigureSpec", runs: Iterable[Run], mode: str) -> list[TrainGroup]:
-    """Group ``runs`` into batches: ``variant``, ``panel`` (first panel that declares a run) or ``none``."""
+def train_groups(spec: "FigureSpec", runs: Iterable[Run], mode: str, max_runs: int = 0) -> list[TrainGroup]:
+    """Group ``runs`` into batches: ``variant``, ``panel`` (first panel that declares a run) or ``none``.
+
+    ``max_runs > 0`` splits a larger group into the fewest near-equal parts of at most that
+    many runs (e.g. a 15-run panel into 8 + 7), so that a few big batches can fill the cores.
+    """
     runs = sorted(runs)
     groups: dict[tuple[str, str, str], list[Run]] = {}
     for r in runs:
@@ -127,7 +131,13 @@ def train_groups(spec: "FigureSpec", runs: Iterable[Run], mode: str) -> list[Tra
         else:
             raise ValueError(f"unknown batch mode {mode!r}; choose variant, panel or none")
         groups.setdefault((r.task, r.agent, key), []).append(r)
-    return [TrainGroup(t, a, tuple(rs), k) for (t, a, k), rs in sorted(groups.items())]
+    out = []
+    for (t, a, k), rs in sorted(groups.items()):
+        parts = max(1, -(-len(rs) // max_runs)) if max_runs > 0 else 1
+        for i in range(parts):
+            chunk = rs[i::parts]  # round robin: sizes differ by at most one
+            out.append(TrainGroup(t, a, tuple(chunk), k if parts == 1 else f"{k}-part{i + 1}of{parts}"))
+    return out
 
 
 @dataclass
