@@ -157,11 +157,6 @@ def polyak_update(target: nn.Module, online: nn.Module, rate: float) -> None:
         torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), rate)
 
 
-def adam(params, lr: float, device: torch.device) -> torch.optim.Adam:
+def adam(params, lr: float) -> torch.optim.Adam:
     """Adam with torch's fused kernel (CPU and CUDA): elementwise, so stacking runs is exact."""
     return torch.optim.Adam(params, lr=lr, fused=True)
-
-
-def run_slice(state: dict[str, torch.Tensor], r: int) -> dict[str, torch.Tensor]:
-    """Run ``r``'s slice of a stacked module's (or optimiser moment's) state dict, cloned."""
-    return {k: v[r: r + 1].detach().clone() for k, v in state.items()}

@@ -29,8 +29,8 @@ class DDPGAgent(Agent):
         self.critic = StackedTwinCritic(self.init_gens, self.in_dim + self.act_dim, h).to(self.device)
         self.actor_targ = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_targ = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_opt = adam(self.actor.parameters(), cfg.lr, self.device)
-        self.critic_opt = adam(self.critic.parameters(), cfg.lr, self.device)
+        self.actor_opt = adam(self.actor.parameters(), cfg.lr)
+        self.critic_opt = adam(self.critic.parameters(), cfg.lr)
         self.refresh_views()
 
     def refresh_views(self) -> None:

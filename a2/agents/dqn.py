@@ -26,7 +26,7 @@ class DQNAgent(Agent):
         self.n_actions = int(n_actions)
         self.q = StackedMLP(self.init_gens, self.in_dim, tuple(cfg.hidden), self.n_actions).to(self.device)
         self.q_targ = copy.deepcopy(self.q).requires_grad_(False)
-        self.opt = adam(self.q.parameters(), cfg.lr, self.device)
+        self.opt = adam(self.q.parameters(), cfg.lr)
         self.refresh_views()
 
     def refresh_views(self) -> None:

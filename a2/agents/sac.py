@@ -36,9 +36,9 @@ class SACAgent(Agent):
         self.log_alpha[:, 0] = float(np.log(cfg.alpha_init))
         self.log_alpha.requires_grad_(True)
         self.target_entropy = cfg.target_entropy_per_dim * self.act_dim
-        self.actor_opt = adam(self.actor.parameters(), cfg.lr, self.device)
-        self.critic_opt = adam(self.critic.parameters(), cfg.lr, self.device)
-        self.alpha_opt = adam([self.log_alpha], cfg.lr, self.device)
+        self.actor_opt = adam(self.actor.parameters(), cfg.lr)
+        self.critic_opt = adam(self.critic.parameters(), cfg.lr)
+        self.alpha_opt = adam([self.log_alpha], cfg.lr)
         self.refresh_views()
 
     @property
