@@ -173,6 +173,15 @@ SCALES: dict[str, Scale] = {
         test_episodes=30, default_epochs=31,
         note="the paper's budgets: epochs per task x 50 cycles x 16 episodes, 40 grad steps/episode, K=30.",
     ),
+    "early": Scale(
+        "early",
+        {"griddoorkey15": 5, "griddoorkey25": 5, "griddoorkey35": 5,
+         "chestpush": 3, "chestpickandplace": 2, "blockstack": 2},
+        cycles=50, episodes_per_cycle=16, grad_steps_per_episode=40, test_episodes=30,
+        default_epochs=2,
+        note="the paper's budgets per epoch, only the first few epochs (robot tasks: 3 / 2 / 2): "
+             "early learning at paper settings, never a full curve.",
+    ),
     "quick": Scale(
         "quick",
         {"griddoorkey15": 12, "griddoorkey25": 12, "griddoorkey35": 12,

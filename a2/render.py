@@ -3,12 +3,12 @@
 The solver runs one seeded episode that follows the subgoals in order (as an abstract
 demonstration does). By default (``--frames subgoals``) it writes the first frame and
 the frame where each subgoal is first reached while active, ``DIR/<task>_stepNN.png``,
-plus those frames side by side in ``DIR/<task>_strip.png`` (for ChestPush: the
-paper's row of three stages). ``--frames all`` writes every step's frame as well
+plus those frames side by side in ``DIR/<task>_strip.png``, each captioned with the
+subgoal it shows and its step (for ChestPush: the paper's row of stages). ``--frames all`` writes every step's frame as well
 (the strip keeps the key frames only). Earlier ``<task>_step*.png`` files in DIR are
 removed first, so DIR always holds one episode. Generic over the goal-env contract: any task
 whose env accepts ``render_mode="rgb_array"`` and has a scripted solver works.
-PNGs are written with numpy and zlib only.
+Frames are written with numpy and zlib only; the captioned strip with matplotlib.
 """
 
 from __future__ import annotations
@@ -75,6 +75,29 @@ def strip(frames: list[np.ndarray], gap: int = STRIP_GAP) -> np.ndarray:
     return out
 
 
+def save_captioned_strip(path: Path, frames: list[np.ndarray], captions: list[str]) -> None:
+    """Frames side by side, each under its caption, at about the frames' own resolution."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if len(frames) != len(captions):
+        raise ValueError(f"{len(frames)} frames but {len(captions)} captions")
+    h, w = np.asarray(frames[0]).shape[:2]
+    width_in = 3.0
+    fig, axes = plt.subplots(1, len(frames), squeeze=False,
+                             figsize=(width_in * len(frames), width_in * h / w + 0.4))
+    for ax, img, text in zip(axes[0], frames, captions):
+        ax.imshow(np.asarray(img)[..., :3])
+        ax.set_title(text, fontsize=10)
+        ax.axis("off")
+    fig.subplots_adjust(left=0.005, right=0.995, bottom=0.01, top=1 - 0.4 / (width_in * h / w + 0.4),
+                        wspace=0.03)
+    fig.savefig(path, dpi=w / width_in)
+    plt.close(fig)
+
+
 @dataclass
 class RenderedEpisode:
     images: dict[int, np.ndarray]
@@ -89,6 +112,12 @@ class RenderedEpisode:
     def key_steps(self) -> list[int]:
         """Steps of the strip: the first frame, then each reached subgoal in order."""
         return [0] + sorted(self.reached.values())
+
+    def captions(self, names: tuple[str, ...] | list[str]) -> list[str]:
+        """One caption per key step: "start", then "<i+1>. <subgoal name>" with its step."""
+        order = sorted(self.reached.items(), key=lambda kv: kv[1])
+        return ["start (step 0)"] + [f"{i + 1}. {names[i] if i < len(names) else f'subgoal {i}'} (step {s})"
+                                     for i, s in order]
 
 
 def render_episode(
@@ -148,8 +177,10 @@ def run(args: argparse.Namespace) -> int:
     digits = max(2, len(str(max(ep.images))))
     for step, img in sorted(ep.images.items()):
         write_png(out / f"{args.task}_step{step:0{digits}d}.png", img)
+    from a2.envs import TASKS
+
     strip_path = out / f"{args.task}_strip.png"
-    write_png(strip_path, strip([ep.images[s] for s in ep.key_steps]))
+    save_captioned_strip(strip_path, [ep.images[s] for s in ep.key_steps], ep.captions(TASKS[args.task].subgoals))
     stages = ", ".join(f"subgoal {i} at step {s}" for i, s in sorted(ep.reached.items()))
     print(f"{args.task} (seed {args.seed}): {ep.steps} steps; {stages or 'no subgoal reached'}")
     print(f"wrote {len(ep.images)} frames and {strip_path}")

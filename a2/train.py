@@ -29,8 +29,9 @@ it for as long as it lives, so a second ``a2 train`` on the same folder stops at
 (exit 2, naming the holder); the kernel drops the lock when the holder dies, even by
 SIGKILL. A checkpoint that cannot be read stops the command before any training;
 ``--restart`` moves it (and progress.partial.csv) aside as ``*.broken-<UTC time>.*`` and
-trains that run from the start. Ctrl-C exits 130: the epoch in progress is lost, and
-rerunning the same command resumes from the last finished epoch.
+trains that run from the start. Ctrl-C exits 130 and SIGTERM (kill, SLURM's scancel)
+143, both also for a background job started with SIGINT ignored: the epoch in progress is
+lost, and rerunning the same command resumes from the last finished epoch.
 
 progress.csv columns (one row per epoch, N = number of subgoals, i = 0..N-1):
     epoch            epochs completed, 1..E
@@ -95,7 +96,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--run", action="append", default=None, metavar="eta=E,tau=T,seed=N",
                    help="one run of a batch (repeat for each); runs go to DIR/eta<E>-tau<T>/seed<N>/")
     p.add_argument("--scale", required=True,
-                   help="budget: paper | quick | smoke (required: the workflow's default is paper, "
+                   help="budget: paper | early | quick | smoke (required: the workflow's default is paper, "
                         "so a silent default here would train a different budget)")
     p.add_argument("--out", required=True, help="output folder (see the batch layouts above)")
     p.add_argument("--device", default="auto", help="auto | cpu | cuda (default auto)")
@@ -478,14 +479,15 @@ class Session:
     """Epoch every run's checkpoint stands at; None until training has begun."""
     epochs: int = 0
 
-    def interrupted(self) -> str:
+    def interrupted(self, signum: int = signal.SIGINT) -> str:
+        how = "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
         if self.saved_epoch is None:
-            return ("a2 train: interrupted (Ctrl-C) before training began; nothing was trained. "
+            return (f"a2 train: interrupted ({how}) before training began; nothing was trained. "
                     "Rerun the same command to start.")
         if self.saved_epoch >= self.epochs:
-            return ("a2 train: interrupted (Ctrl-C) after the last epoch was saved; rerun the same "
+            return (f"a2 train: interrupted ({how}) after the last epoch was saved; rerun the same "
                     "command to write progress.csv (nothing is trained again).")
-        return (f"a2 train: interrupted (Ctrl-C); the epoch in progress ({self.saved_epoch + 1}/"
+        return (f"a2 train: interrupted ({how}); the epoch in progress ({self.saved_epoch + 1}/"
                 f"{self.epochs}) is lost. Rerun the same command to resume the {self.runs} run(s) "
                 f"from their last finished epoch ({self.saved_epoch}), kept in checkpoint.pt.")
 
@@ -495,35 +497,71 @@ class Session:
         self.locks.clear()
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+"""Signals that stop a training cleanly: Ctrl-C, and SIGTERM (``kill``, SLURM's scancel and
+time limit). Both are caught even where the shell started the command with SIGINT ignored
+(``cmd &`` in a script), so ``kill -INT`` stops a background run too."""
+
+
+class Stopped(KeyboardInterrupt):
+    """Raised by the stop-signal handler; carries the signal's name for the message."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+
+def _raise_stopped(signum: int, frame: object) -> None:
+    raise Stopped(signum)
+
+
+@contextmanager
+def stop_signals_raise() -> Iterator[None]:
+    """For the command's lifetime: a stop signal raises ``Stopped`` (restored afterwards)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, _raise_stopped) for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 def run(args: argparse.Namespace) -> int:
     session = Session()
     try:
-        return _run(args, session)
+        with stop_signals_raise():
+            return _run(args, session)
     except UsageError as e:
         print(f"a2 train: error: {e}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(session.interrupted(), file=sys.stderr, flush=True)
-        return 130
+    except KeyboardInterrupt as e:
+        signum = e.signum if isinstance(e, Stopped) else int(signal.SIGINT)
+        print(session.interrupted(signum), file=sys.stderr, flush=True)
+        return 128 + signum
     finally:
         session.release()
 
 
 @contextmanager
-def sigint_deferred(raise_after: bool = True) -> Iterator[None]:
-    """Hold Ctrl-C until the block is done, so every run of a batch saves the same epoch;
-    then raise it (``raise_after``) or drop it (the block was the command's last work)."""
+def stop_deferred(raise_after: bool = True) -> Iterator[None]:
+    """Hold a stop signal (``STOP_SIGNALS``) until the block is done, so every run of a batch
+    saves the same epoch; then raise it (``raise_after``) or drop it (the block was the
+    command's last work)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     caught: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    previous = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in STOP_SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s, h in previous.items():
+            signal.signal(s, h)
     if caught and raise_after:
-        raise KeyboardInterrupt
+        raise Stopped(caught[0])
 
 
 def plan(args: argparse.Namespace, session: Session) -> list[RunFolder]:
@@ -560,7 +598,7 @@ def _run(args: argparse.Namespace, session: Session) -> int:
         write_json(f.runjson, run_info(args, f, trainer, loop_cfg, device, done, todo))
         write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
     train_batch(trainer, todo, loop_cfg, session)
-    with sigint_deferred(raise_after=False):  # all runs finish together; nothing is left to lose
+    with stop_deferred(raise_after=False):  # all runs finish together; nothing is left to lose
         finish(args, trainer, todo)
     for run_ in trainer.runs:
         run_.env.close()
@@ -684,7 +722,7 @@ def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | Non
         report.start_epoch(trainer.epoch)
         rows = trainer.run_epoch(report)
         report.end_epoch()
-        with sigint_deferred():  # a batch's checkpoints must all stand at the same epoch
+        with stop_deferred():  # a batch's checkpoints must all stand at the same epoch
             for r, f in enumerate(todo):
                 write_torch(f.ckpt, {"identity": f.ident, "trainer": trainer.run_state(r)})
                 write_text(f.partial, rows_to_csv(trainer.runs[r].rows))

@@ -59,17 +59,17 @@ def measure(task: str, agent: str, scale_name: str) -> tuple[int, float]:
     scale = get_scale(scale_name)
     cfg = loop_config(task, scale, eta=0.75, tau=0.3)
     env = make(task)
-    tr = Trainer(env, agent, agent_config(agent), cfg, seed=11)
-    if scale_name != "paper":
+    tr = Trainer.solo(env, agent, agent_config(agent), cfg, seed=11)
+    if cfg.cycles * cfg.episodes_per_cycle * cfg.grad_steps_per_episode <= 2000:  # smoke, quick: time it
         tr.run_epoch()
         t = time.process_time()
         tr.run_epoch()
         torch.save(tr.state_dict(), io.BytesIO())
         return cfg.epochs, time.process_time() - t
 
-    def cycle() -> None:
+    def cycle() -> None:  # paper-sized epochs (paper, early): one cycle, multiplied out
         for j in range(cfg.episodes_per_cycle):
-            tr.train_episode(cfg.is_demo_episode(j))
+            tr.train_episode(j)
 
     cycle()
     t = time.process_time()
@@ -79,8 +79,8 @@ def measure(task: str, agent: str, scale_name: str) -> tuple[int, float]:
     t = time.process_time()
     seeds = np.arange(2)
     for s in seeds:
-        tr.rollout(int(s), None, False, False)
-        tr.rollout(int(s), n - 1, False, False)
+        tr.rollout([0], [int(s)], [None], False, False)
+        tr.rollout([0], [int(s)], [n - 1], False, False)
     t_test_ep = (time.process_time() - t) / (2 * len(seeds))
     return cfg.epochs, cfg.cycles * t_cycle + (1 + n) * cfg.test_episodes * t_test_ep
 

@@ -1,8 +1,9 @@
 # Settings of the figure workflow (validated against workflow/schemas/config.schema.yaml).
 # Override any key on the command line, e.g.  snakemake -j2 --config scale=quick
 
-# Training budget: paper (the paper's budgets, docs/method.md section 6; cluster-sized), quick (a first look on a
-# laptop), smoke (CI: minutes). Results go to results/<scale>/, figures to figures/<scale>/.
+# Training budget: paper (the paper's budgets, docs/method.md section 6; cluster-sized), early (paper
+# budgets per epoch, only the first 2-3 epochs: early learning of the robot tasks), quick (a first look on
+# a laptop), smoke (CI: minutes). Results go to results/<scale>/, figures to figures/<scale>/.
 scale: paper
 
 # Training seeds (the paper: five).
@@ -34,7 +35,7 @@ batch_max_runs: 0
 
 # Dashed ceiling line = success share of the scripted solver (a2 ceiling).
 ceiling: true
-ceiling_episodes: {paper: 200, quick: 30, smoke: 2}
+ceiling_episodes: {paper: 200, early: 200, quick: 30, smoke: 2}
 ceiling_seed: 0
 
 # Task snapshots (a2 render) for the paper sheet's task figure.

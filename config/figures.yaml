@@ -25,7 +25,8 @@ variants:
   adae_tau0.9: {eta: 0.75, tau: 0.9, name: ADAE,    label: 'ADAE, $\tau_S$ = 0.9',   color: "#17becf"}
   adae_tau1:   {eta: 0.75, tau: 1.0, name: ADAE,    label: 'ADAE, $\tau_S$ = 1.0',   color: "#393b79"}
 
-# Human-readable task names (panel titles).
+# Human-readable task names (panel titles). Subgoal names come from the task registry
+# (a2.envs.TASKS), where the tasks are defined.
 tasks:
   griddoorkey15: {title: GridDoorKey15, kind: grid}
   griddoorkey25: {title: GridDoorKey25, kind: grid}
@@ -60,3 +61,14 @@ figures:
       g: {task: chestpush,         agent: sac,  study: general, variants: [vanilla, ad, adae]}
       h: {task: chestpickandplace, agent: sac,  study: general, variants: [vanilla, ad, adae]}
       i: {task: blockstack,        agent: sac,  study: general, variants: [vanilla, ad, adae]}
+  subgoals:
+    # Not a figure of the paper: the demonstration-guided test success of every subgoal
+    # (guide [0..i], the rates S that adaptive exploration reads), from the same runs as Fig. 4.
+    title: 'Demonstration-guided success per subgoal (the rates S of adaptive exploration)'
+    columns: 2
+    legend: name
+    panels:
+      a: {task: chestpush,         agent: ddpg, study: subgoals, variants: [vanilla, adae]}
+      b: {task: chestpush,         agent: sac,  study: subgoals, variants: [adae]}
+      c: {task: chestpickandplace, agent: ddpg, study: subgoals, variants: [adae]}
+      d: {task: blockstack,        agent: ddpg, study: subgoals, variants: [adae]}

@@ -172,3 +172,22 @@ def test_run_state_roundtrip_gives_identical_updates(name):
     for (ka, ma), (kb, mb) in zip(a.modules().items(), b.modules().items()):
         for pa, pb in zip(ma.parameters(), mb.parameters()):
             assert torch.equal(pa[1:], pb), ka
+
+
+@pytest.mark.parametrize("shift", [-1.0, 1.0])
+def test_ddpg_actor_loss_uses_the_smaller_critic(shift):
+    """The actor climbs min(Q1, Q2), as released (on Q1 alone our ChestPush actor saturated)."""
+    ag = agent("ddpg", seeds=(0, 1))
+    with torch.no_grad():  # Q2 = Q1 + shift everywhere: the min is Q1 or Q1 - 1
+        for w2, w1 in zip(ag.critic.q2.weights, ag.critic.q1.weights):
+            w2.copy_(w1)
+        for b2, b1 in zip(ag.critic.q2.biases, ag.critic.q1.biases):
+            b2.copy_(b1)
+        ag.critic.q2.biases[-1][:, 0] += shift
+    x = torch.as_tensor(np.random.default_rng(0).normal(size=(2, 64, OBS + GOAL)), dtype=torch.float32)
+    with torch.no_grad():
+        q1 = ag.critic.q1(torch.cat([x, ag.actor(x)], dim=2)).squeeze(-1)
+        got = ag.actor_loss(x)
+    want = -(q1 + min(shift, 0.0)).mean(dim=1)
+    assert got.shape == (2,)
+    torch.testing.assert_close(got, want)

@@ -74,7 +74,12 @@ def test_render_cli_subgoal_frames(tmp_path, monkeypatch, capsys):
         assert f.shape == (15 * 32, 15 * 32, 3)
         np.testing.assert_array_equal(f, ep.images[s])
     assert len({f.tobytes() for f in frames}) == 4  # every stage looks different
-    np.testing.assert_array_equal(read_png(out / "griddoorkey15_strip.png"), strip(frames))
+    import matplotlib.image
+
+    captioned = matplotlib.image.imread(out / "griddoorkey15_strip.png")
+    assert captioned.shape[1] >= 4 * 15 * 32 * 0.95 and captioned.shape[0] > 15 * 32  # frames + captions
+    assert ep.captions(("key", "door", "goal")) == [
+        "start (step 0)", *[f"{i + 1}. {n} (step {ep.reached[i]})" for i, n in enumerate(("key", "door", "goal"))]]
     assert "subgoal 2 at step" in capsys.readouterr().out
 
 

@@ -308,6 +308,31 @@ def test_folder_lock_and_ctrl_c(tmp_path):
     assert first_line.startswith(f"a2 train: resuming 1 run(s) after epoch {saved}/400"), first_line
 
 
+def test_sigterm_and_sigint_in_a_background_job_stop_cleanly(tmp_path):
+    """SIGTERM (kill, scancel) and SIGINT sent to a job a shell started with SIGINT ignored
+    (``cmd &`` in a script) both end the command with the resume line, not a dead process."""
+    for sig, code, how in [(signal.SIGTERM, 143, "SIGTERM"), (signal.SIGINT, 130, "Ctrl-C")]:
+        out = tmp_path / how
+        flags = [*BASE, "--epochs", "400", "--out", str(out)]
+        env = {**os.environ, "PYTHONHASHSEED": "0"}
+        # the child starts with SIGINT ignored, as a background job of a script does
+        proc = subprocess.Popen([sys.executable, "-m", "a2", "train", *flags], env=env, text=True,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+        try:
+            wait_for_epochs(out / "progress.partial.csv", 1, proc)
+            proc.send_signal(sig)
+            text = proc.communicate(timeout=60)[0]
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        assert proc.returncode == code, (how, text)
+        assert "Traceback" not in text
+        last = text.strip().splitlines()[-1]
+        assert last.startswith(f"a2 train: interrupted ({how}); the epoch in progress"), last
+        assert (out / "checkpoint.pt").exists()
+
+
 def test_lock_holder_is_named_from_the_lock_file(tmp_path, capsys):
     import fcntl
 

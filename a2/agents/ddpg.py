@@ -1,4 +1,11 @@
-"""DDPG with twin critics (min of the two target critics in the TD target, as released).
+"""DDPG with twin critics: the min of the two (target) critics in the TD target *and* in the
+actor's loss, as released.
+
+The actor loss matters: trained on the first critic alone, the actor of our ChestPush
+saturated (its tanh pre-activations beyond +-3 for about 45% of actions within 160
+episodes) and drove the gripper into the workspace corners, so no subgoal was ever
+reached; with the min of both critics the door-opening subgoal reached 0.85 in the same
+budget (docs/method.md section 5, README "Differences from the original release").
 
 Exploration is epsilon-Gaussian: with probability eps a uniform action in [-1, 1],
 otherwise actor action + N(0, sigma), clipped; Eq. 2 scales both with adaptive
@@ -81,7 +88,7 @@ class DDPGAgent(Agent):
         self.critic_opt.step()
 
         self.critic.requires_grad_(False)
-        loss_a = -self.critic.q1(torch.cat([x, self.actor(x)], dim=2)).squeeze(-1).mean(dim=1)
+        loss_a = self.actor_loss(x)
         self.actor_opt.zero_grad(set_to_none=True)
         loss_a.sum().backward()
         self.actor_opt.step()
@@ -92,3 +99,8 @@ class DDPGAgent(Agent):
         self.n_updates += 1
         return {"loss_critic": loss_c.detach().cpu().numpy().astype(np.float64),
                 "loss_actor": loss_a.detach().cpu().numpy().astype(np.float64)}
+
+    def actor_loss(self, x: torch.Tensor) -> torch.Tensor:
+        """Per run ``(R,)``: minus the batch mean of min(Q1, Q2) at the actor's actions."""
+        q1, q2 = self.critic(torch.cat([x, self.actor(x)], dim=2))
+        return -torch.minimum(q1, q2).mean(dim=1)

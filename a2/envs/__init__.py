@@ -31,26 +31,35 @@ class TaskSpec:
     """grid | robot (the paper's tasks) | toy (tiny tasks for tests and first steps)."""
     discrete: bool = True
     """Discrete actions (DQN) or a [-1, 1] box (DDPG, SAC)."""
+    subgoals: tuple[str, ...] = ()
+    """Short names of the subgoals in order, the last one the final goal (legends, captions)."""
 
+
+GRID_SUBGOALS = ("key", "door", "goal")
 
 TASKS: dict[str, TaskSpec] = {
     spec.name: spec
     for spec in [
         TaskSpec("griddoorkey15", "a2/GridDoorKey-15x15-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
-                 {"size": 15}, "a2.envs.griddoorkey:GridDoorKeySolver"),
+                 {"size": 15}, "a2.envs.griddoorkey:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
         TaskSpec("griddoorkey25", "a2/GridDoorKey-25x25-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
-                 {"size": 25}, "a2.envs.griddoorkey:GridDoorKeySolver"),
+                 {"size": 25}, "a2.envs.griddoorkey:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
         TaskSpec("griddoorkey35", "a2/GridDoorKey-35x35-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
-                 {"size": 35}, "a2.envs.griddoorkey:GridDoorKeySolver"),
+                 {"size": 35}, "a2.envs.griddoorkey:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
         TaskSpec("chestpush", "a2/ChestPush-v0", "a2.envs.robot.chest_push:ChestPushEnv",
-                 {}, "a2.envs.robot.chest_push:ChestPushSolver", "robot", False),
+                 {}, "a2.envs.robot.chest_push:ChestPushSolver", "robot", False,
+                 ("door open", "behind block", "block in chest")),
         TaskSpec("chestpickandplace", "a2/ChestPickAndPlace-v0",
                  "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceEnv",
-                 {}, "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceSolver", "robot", False),
+                 {}, "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceSolver", "robot", False,
+                 ("lid open", "block grasped", "above chest", "dropped in")),
         TaskSpec("blockstack", "a2/BlockStack-v0", "a2.envs.robot.block_stack:BlockStackEnv",
-                 {}, "a2.envs.robot.block_stack:BlockStackSolver", "robot", False),
-        TaskSpec("pointgrid", "a2/PointGrid-v0", "a2.envs.point:PointGridEnv", {}, "", "toy", True),
-        TaskSpec("pointreach", "a2/PointReach-v0", "a2.envs.point:PointReachEnv", {}, "", "toy", False),
+                 {}, "a2.envs.robot.block_stack:BlockStackSolver", "robot", False,
+                 ("grasp base", "base placed", "grasp top", "stacked")),
+        TaskSpec("pointgrid", "a2/PointGrid-v0", "a2.envs.point:PointGridEnv", {}, "", "toy", True,
+                 ("waypoint", "goal")),
+        TaskSpec("pointreach", "a2/PointReach-v0", "a2.envs.point:PointReachEnv", {}, "", "toy", False,
+                 ("waypoint", "goal")),
     ]
 }
 

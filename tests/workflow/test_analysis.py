@@ -59,7 +59,7 @@ def test_partial_mode_annotates_seed_counts(tree, spec, tmp_path):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots()
     st = plot.Style("minmax", 5, 3, 1000, 0, "smoke")
-    plot.draw_panel(ax, spec.panel("fig4a"), tidy, "name", st, {"griddoorkey15": 0.9})
+    plot.draw_panel(ax, spec.panel("fig4a"), tidy, "name", st, {"griddoorkey15": 0.9}, spec)
     labels = ax.get_legend_handles_labels()[1]
     plt.close(fig)
     assert "AD (1/3 seeds)" in labels
@@ -162,3 +162,47 @@ def test_cost_table(tree, spec):
     assert "Projected paper-scale total for these 51 runs: 51 core-hours." in md
     assert figspec.estimate_core_hours(runs, "paper", table) == (pytest.approx(51.0), [])
     assert figspec.estimate_core_hours(runs, "quick", table)[0] is None
+
+
+def test_subgoals_panel_has_one_row_per_subgoal_and_draws_each(tree, spec):
+    run = figspec.Run("chestpush", "ddpg", "0.75", "0.3", 11)
+    d = tree / run.dir("early")
+    d.mkdir(parents=True)
+    rows = ["epoch,env_steps,test_success,demo_success_0,demo_success_1,demo_success_2"]
+    rows += [f"{e},{e * 40000},0.0,{0.3 * e:.1f},{0.2 * e:.1f},{0.1 * e:.1f}" for e in (1, 2, 3)]
+    (d / "progress.csv").write_text("\n".join(rows) + "\n")
+    tidy, missing = aggregate.aggregate_panel(spec, "subgoalsa", "early", [11], allow_partial=True, root=tree)
+    assert len(missing) == 1 and "eta0-taunone" in missing[0]  # vanilla not trained here
+    assert list(tidy.columns) == aggregate.COLUMNS and len(tidy) == 3 * 3
+    got = tidy.pivot_table(index="epoch", columns="subgoal", values="success")
+    np.testing.assert_allclose(got.to_numpy(), [[0.3, 0.2, 0.1], [0.6, 0.4, 0.2], [0.9, 0.6, 0.3]])
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots()
+    plot.draw_panel(ax, spec.panel("subgoalsa"), tidy, "name", plot.Style("minmax", 1, 2, 100, 0, "early"), {},
+                    spec)
+    labels = ax.get_legend_handles_labels()[1]
+    plt.close(fig)
+    assert labels[0] == "vanilla (no runs yet)"
+    assert labels[1:] == ["ADAE (1/2 seeds): 1. door open", "ADAE (1/2 seeds): 2. behind block",
+                          "ADAE (1/2 seeds): 3. block in chest"]
+    # statistics and claims never read a subgoals figure
+    assert "subgoals" not in spec.curve_figures() and spec.curve_figures() == ["fig3", "fig4"]
+
+
+def test_a_figure_mixing_subgoals_and_curves_is_refused(tree):
+    path = tree / "config" / "figures.yaml"
+    text = path.read_text().replace("a: {task: chestpush,         agent: ddpg, study: subgoals",
+                                    "a: {task: chestpush,         agent: ddpg, study: general")
+    path.write_text(text)
+    with pytest.raises(ValueError, match="mixes subgoals panels with success-curve panels"):
+        figspec.load(path)
+
+
+def test_early_scale_cost_comes_from_the_paper_rows_per_epoch():
+    table = {("chestpush", "ddpg", "paper"): {"epochs": 31.0, "seconds_per_epoch": 600.0, "seconds_per_run": 18610.0}}
+    row = figspec.cost_row(table, "chestpush", "ddpg", "early")
+    assert row == {"epochs": 3.0, "seconds_per_epoch": 600.0, "seconds_per_run": pytest.approx(1810.0)}
+    assert figspec.cost_row(table, "chestpush", "ddpg", "quick") is None  # quick epochs are not paper-sized
+    runs = [figspec.Run("chestpush", "ddpg", "0", "none", s) for s in (11, 22)]
+    assert figspec.estimate_core_hours(runs, "early", table) == (pytest.approx(2 * 1810 / 3600), [])
+    assert figspec.runtime_minutes("chestpush", "ddpg", "early", table, 1.5, 99) == 46 + 5

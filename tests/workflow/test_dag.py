@@ -37,7 +37,8 @@ def test_default_dry_run_plans_255_training_runs(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE)
     counts = job_counts(proc.stdout)
     assert counts["train"] == 51  # batch: variant -> one job per task/agent/variant, 5 seeds each
-    assert counts["plot_panel"] == 15 and counts["plot_figure"] == 2
+    # 15 panels of Figs. 3 and 4, 4 subgoals panels that reuse Fig. 4's runs
+    assert counts["plot_panel"] == 19 and counts["plot_figure"] == 3
     assert "255 training runs planned by this invocation, in 51 train job(s)" in proc.stdout
     assert "--config scale=quick" in proc.stdout  # paper scale suggests a first look
     assert proc.stdout.count("training runs planned") == 1
@@ -78,7 +79,7 @@ def test_bad_config_value_stops_before_any_job(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scale=huge", check=False)
     assert proc.returncode != 0
     out = proc.stdout + proc.stderr
-    assert "config key 'scale'" in out and "paper, quick, smoke" in out
+    assert "config key 'scale'" in out and "paper, early, quick, smoke" in out
     assert "Job stats" not in out
     proc = snakemake(workdir, "-j1", *NO_PROFILE, "--config", "band=wide", "smoothing_window=0", check=False)
     out = proc.stdout + proc.stderr
@@ -128,7 +129,8 @@ def test_partial_mode_trains_nothing_new(workdir, fake_a2):
 
 def test_named_targets_exist(workdir, spec):
     rules = set(snakemake(workdir, "--list-rules", *NO_PROFILE).stdout.split())
-    wanted = {"all", "fig3", "fig4", "stats", "claims", "cost", "report_assets", "paper", "runs", "ceilings"}
+    wanted = {"all", "fig3", "fig4", "subgoals", "stats", "claims", "cost", "report_assets", "paper", "runs",
+              "ceilings"}
     assert wanted | {p.id for p in spec.panels} <= rules
     proc = snakemake(workdir, "-n", *NO_PROFILE, "fig3a", "--config", "seeds=[11]", "scale=smoke")
     assert job_counts(proc.stdout)["train"] == 5  # a panel needs only its own runs

@@ -4,7 +4,8 @@
 rule summarise_stats:
     """Final success, IQM, bootstrap CI, AUC and seed spread per panel and variant."""
     input:
-        lambda wc: [f"results/{wc.scale}/{f}.csv" for f in FIGURES],
+        # success-curve figures only: a subgoals figure re-reads the same runs' other columns
+        lambda wc: [f"results/{wc.scale}/{f}.csv" for f in SPEC.curve_figures()],
     output:
         csv="results/{scale}/stats.csv",
         md="results/{scale}/stats.md",

@@ -228,7 +228,8 @@ def paper_output(scale):
 
 
 def _figure_tables(scale):
-    return [f"results/{scale}/{f}.csv" for f in FIGURES]
+    """The tidy tables that statistics and claims read (success-curve figures only)."""
+    return [f"results/{scale}/{f}.csv" for f in SPEC.curve_figures()]
 
 
 def built_stats(scale):

@@ -11,20 +11,19 @@ localrules:
     paper_note,
 
 
-# Named targets:  snakemake fig3 | fig4 | fig3a .. fig4i | stats | claims | cost |
+# Named targets:  snakemake fig3 | fig4 | subgoals | fig3a .. fig4i, subgoalsa .. | stats | claims | cost |
 #                 report_assets | paper | ceilings | runs
 # Their inputs go through built*() (common.smk): all of them when jobs run; with
 # `--report` alone only what exists, so a report of any target embeds what was built.
 
 
-rule fig3:
-    input:
-        built_figures(SCALE, ["fig3"] + [p.id for p in SPEC.panels_of("fig3")]),
+for _fig in FIGURES:  # fig3, fig4, subgoals: the figure and each of its panels
 
-
-rule fig4:
-    input:
-        built_figures(SCALE, ["fig4"] + [p.id for p in SPEC.panels_of("fig4")]),
+    rule:
+        name:
+            _fig
+        input:
+            built_figures(SCALE, [_fig] + [p.id for p in SPEC.panels_of(_fig)]),
 
 
 for _panel in PANELS:

@@ -6,7 +6,7 @@ properties:
   scale:
     description: training budget
     type: string
-    enum: [paper, quick, smoke]
+    enum: [paper, early, quick, smoke]
     default: paper
   seeds:
     description: the seeds of every curve, non-negative whole numbers, each once
@@ -43,10 +43,11 @@ properties:
     additionalProperties: false
     properties:
       paper: {type: integer, minimum: 1}
+      early: {type: integer, minimum: 1}
       quick: {type: integer, minimum: 1}
       smoke: {type: integer, minimum: 1}
-    required: [paper, quick, smoke]
-    default: {paper: 200, quick: 30, smoke: 2}
+    required: [paper, early, quick, smoke]
+    default: {paper: 200, early: 200, quick: 30, smoke: 2}
   ceiling_seed:
     type: integer
     minimum: 0

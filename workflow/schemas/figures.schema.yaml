@@ -94,8 +94,8 @@ properties:
                 description: "dqn (grid tasks), ddpg or sac (robot tasks)"
                 enum: [dqn, ddpg, sac]
               study:
-                description: "eta, tau or general"
-                enum: [eta, tau, general]
+                description: "eta, tau, general (final-goal success of each variant) or subgoals (the demonstration-guided success of each subgoal, per variant)"
+                enum: [eta, tau, general, subgoals]
               variants:
                 description: "a non-empty list of variant ids of the variants: section, each once"
                 type: array

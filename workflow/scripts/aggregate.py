@@ -1,8 +1,10 @@
 """Collect the progress.csv files of training runs into tidy per-panel / per-figure CSVs.
 
-One row per (panel, variant, seed, epoch). Columns:
-figure, panel, task, agent, variant, name, label, eta, tau, seed, epoch, env_steps, success
-(success = test_success: the final goal reached without demonstrations).
+One row per (panel, variant, seed, epoch[, subgoal]). Columns:
+figure, panel, task, agent, variant, name, label, eta, tau, seed, epoch, env_steps, subgoal, success.
+In panels of every study but ``subgoals``, success = test_success (the final goal reached
+without demonstrations) and subgoal is empty. In ``subgoals`` panels there is one row per
+subgoal i with success = demo_success_i (the demonstration-guided test of subgoal i).
 
 Run as a Snakemake script (rules aggregate_panel / aggregate_figure) or import
 ``aggregate_panel`` from tests.
@@ -19,7 +21,7 @@ import figspec  # noqa: E402
 from scriptlog import open_log  # noqa: E402
 
 COLUMNS = ["figure", "panel", "task", "agent", "variant", "name", "label", "eta", "tau",
-           "seed", "epoch", "env_steps", "success"]
+           "seed", "epoch", "env_steps", "subgoal", "success"]
 
 
 class MissingRunsError(RuntimeError):
@@ -34,23 +36,26 @@ class MissingRunsError(RuntimeError):
             "--config allow_partial=true (curves are then marked with their number of seeds).")
 
 
-def read_progress(path: Path) -> pd.DataFrame:
-    """epoch, env_steps, success of one run; raises ValueError when the file is unusable."""
+def read_progress(path: Path, subgoals: bool = False) -> pd.DataFrame:
+    """epoch, env_steps, subgoal, success of one run (``subgoals``: one row per subgoal and
+    epoch from the demo_success_i columns); raises ValueError when the file is unusable."""
     df = pd.read_csv(path)
     for col in ("epoch", "test_success"):
         if col not in df.columns:
             raise ValueError(f"{path}: no column {col!r} (has {', '.join(df.columns)})")
     if df.empty:
         raise ValueError(f"{path}: no epochs")
-    out = pd.DataFrame({
-        "epoch": df["epoch"].astype(int),
-        "env_steps": df["env_steps"] if "env_steps" in df.columns else pd.NA,
-        "success": df["test_success"].astype(float),
-    })
-    expected = list(range(1, len(out) + 1))
-    if out["epoch"].tolist() != expected:
-        raise ValueError(f"{path}: epochs are not 1..{len(out)} in order")
-    return out
+    if df["epoch"].astype(int).tolist() != list(range(1, len(df) + 1)):
+        raise ValueError(f"{path}: epochs are not 1..{len(df)} in order")
+    base = {"epoch": df["epoch"].astype(int),
+            "env_steps": df["env_steps"] if "env_steps" in df.columns else pd.NA}
+    if not subgoals:
+        return pd.DataFrame({**base, "subgoal": pd.NA, "success": df["test_success"].astype(float)})
+    cols = sorted((c for c in df.columns if c.startswith("demo_success_")), key=lambda c: int(c.rsplit("_", 1)[1]))
+    if not cols:
+        raise ValueError(f"{path}: no demo_success_<i> columns for a subgoals panel")
+    return pd.concat([pd.DataFrame({**base, "subgoal": int(c.rsplit("_", 1)[1]), "success": df[c].astype(float)})
+                      for c in cols], ignore_index=True)
 
 
 def aggregate_panel(spec: figspec.FigureSpec, panel_id: str, scale: str, seeds, allow_partial: bool,
@@ -68,7 +73,7 @@ def aggregate_panel(spec: figspec.FigureSpec, panel_id: str, scale: str, seeds, 
                 missing.append(f"{run.progress(scale)} (not there)")
                 continue
             try:
-                df = read_progress(path)
+                df = read_progress(path, subgoals=panel.study == "subgoals")
             except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as err:
                 missing.append(f"{run.progress(scale)} (unreadable: {err})")
                 continue

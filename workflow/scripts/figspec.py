@@ -15,7 +15,7 @@ from typing import Iterable
 
 import yaml
 
-SCALES = ("paper", "quick", "smoke")
+SCALES = ("paper", "early", "quick", "smoke")
 
 
 def num(x: float | None) -> str:
@@ -151,6 +151,18 @@ class FigureSpec:
     def figure_ids(self) -> list[str]:
         return list(self.figures)
 
+    def curve_figures(self) -> list[str]:
+        """Figures of final-goal success curves (what statistics and claims read): every
+        figure without a ``subgoals`` panel."""
+        return [f for f in self.figures if all(p.study != "subgoals" for p in self.panels_of(f))]
+
+    def subgoal_names(self, task: str, n: int) -> list[str]:
+        """Legend names of a task's n subgoals (the task registry's, else "subgoal i")."""
+        from a2.envs import TASKS
+
+        names = list(TASKS[task].subgoals) if task in TASKS else []
+        return [names[i] if i < len(names) else f"subgoal {i}" for i in range(n)]
+
     def panel(self, panel_id: str) -> Panel:
         for p in self.panels:
             if p.id == panel_id:
@@ -239,6 +251,11 @@ def link_problems(raw: dict) -> list[str]:
     """Rules between sections: known variants and tasks, the agent fits the task's kind."""
     lines = []
     for fig, f in raw["figures"].items():
+        studies = {p["study"] == "subgoals" for p in f["panels"].values()}
+        if len(studies) > 1:
+            lines.append(f"figures.{fig}: mixes subgoals panels with success-curve panels; put the "
+                         "subgoals panels in a figure of their own (statistics and claims read only "
+                         "figures of success curves)")
         for letter, p in f["panels"].items():
             key = f"figures.{fig}.panels.{letter}"
             unknown = [v for v in p["variants"] if v not in raw["variants"]]
@@ -307,11 +324,30 @@ def read_cost_table(path: str | Path) -> dict[tuple[str, str, str], dict[str, fl
     return table
 
 
+PAPER_SIZED_EPOCHS = ("early",)
+"""Scales whose epochs are the paper's (a2.config.SCALES): without a row of their own, their
+cost is the paper row's seconds per epoch times their epochs."""
+
+
+def cost_row(table: dict, task: str, agent: str, scale: str) -> dict[str, float] | None:
+    """The cost-table row of (task, agent, scale), derived from the paper row where allowed."""
+    row = table.get((task, agent, scale))
+    paper = table.get((task, agent, "paper"))
+    if row is not None or scale not in PAPER_SIZED_EPOCHS or not paper or "seconds_per_epoch" not in paper:
+        return row
+    from a2.config import get_scale
+
+    epochs = get_scale(scale).epochs_for(task)
+    startup = max(0.0, paper.get("seconds_per_run", 0.0) - paper.get("epochs", 0.0) * paper["seconds_per_epoch"])
+    return {"epochs": float(epochs), "seconds_per_epoch": paper["seconds_per_epoch"],
+            "seconds_per_run": epochs * paper["seconds_per_epoch"] + startup}
+
+
 def estimate_core_hours(runs: Iterable[Run], scale: str, table: dict, threads: int = 1):
     """(core_hours or None, list of (task, agent) pairs the table lacks)."""
     total, missing = 0.0, set()
     for r in runs:
-        row = table.get((r.task, r.agent, scale))
+        row = cost_row(table, r.task, r.agent, scale)
         if row is None or "seconds_per_run" not in row:
             missing.add((r.task, r.agent))
             continue
@@ -321,7 +357,7 @@ def estimate_core_hours(runs: Iterable[Run], scale: str, table: dict, threads: i
 
 def runtime_minutes(task: str, agent: str, scale: str, table: dict, safety: float,
                     default: int) -> int:
-    row = table.get((task, agent, scale))
+    row = cost_row(table, task, agent, scale)
     if row is None or "seconds_per_run" not in row:
         return int(default)
     return max(5, int(math.ceil(row["seconds_per_run"] * safety / 60.0)) + 5)

@@ -3,7 +3,8 @@
 x = epoch, y = test success rate on the final goal without demonstrations; the line is
 the mean over seeds, the band min-max across seeds (or a 95% bootstrap CI of the mean),
 both smoothed with a trailing running mean; the dashed grey line is the scripted
-solver's success share. Colours and legend labels come from config/figures.yaml, so a
+solver's success share. A ``subgoals`` panel draws instead, per variant (colour) and
+subgoal (line style), the mean demonstration-guided success of that subgoal. Colours and legend labels come from config/figures.yaml, so a
 variant looks the same everywhere. Reads only the tidy CSV and the ceiling files.
 """
 
@@ -66,8 +67,37 @@ class Style:
     scale: str
 
 
+SUBGOAL_STYLES = ("-", "--", ":", "-.")
+
+
+def draw_subgoals(ax, spec: figspec.FigureSpec, panel: figspec.Panel, data: pd.DataFrame,
+                  legend_key: str, st: Style) -> None:
+    """Mean demonstration-guided success of each subgoal, per variant (no band: many lines)."""
+    sub_all = data[data["panel"] == panel.id]
+    n_sub = int(sub_all["subgoal"].max()) + 1 if len(sub_all) else 0
+    names = spec.subgoal_names(panel.task, n_sub)
+    for v in panel.variants:
+        sub = sub_all[sub_all["variant"] == v.id]
+        text = getattr(v, legend_key)
+        if sub.empty:
+            ax.plot([], [], color=v.color, label=f"{text} (no runs yet)")
+            continue
+        n = sub["seed"].nunique()
+        if n < st.n_seeds:
+            text = f"{text} ({n}/{st.n_seeds} seeds)"
+        for i in range(n_sub):
+            c = curve(sub[sub["subgoal"] == i], "minmax", st.window, st.n_boot, st.boot_seed)
+            ax.plot(c["epoch"], c["mean"], color=v.color, linestyle=SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)],
+                    linewidth=1.4, marker="o", markersize=2.5, label=f"{text}: {i + 1}. {names[i]}")
+    ax.set_ylabel("demo-guided success")
+
+
 def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, st: Style,
-               ceiling: dict[str, float]) -> None:
+               ceiling: dict[str, float], spec: figspec.FigureSpec) -> None:
+    if panel.study == "subgoals":
+        draw_subgoals(ax, spec, panel, data, legend_key, st)
+        frame_axes(ax, panel, data[data["panel"] == panel.id])
+        return
     sub_all = data[data["panel"] == panel.id]
     n_var = len(panel.variants)
     for i, v in enumerate(panel.variants):
@@ -91,9 +121,14 @@ def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, st
         ax.annotate(f"solver {level:.2f}", (1.0, level), xycoords=("axes fraction", "data"),
                     xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom",
                     fontsize=6, color="0.35")
+    ax.set_ylabel("test success rate")
+    frame_axes(ax, panel, sub_all)
+
+
+def frame_axes(ax, panel: figspec.Panel, sub_all: pd.DataFrame) -> None:
+    """Title, x label, limits and integer epoch ticks shared by every kind of panel."""
     ax.set_title(f"({panel.letter}) {panel.title}", fontsize=9)
     ax.set_xlabel("epoch")
-    ax.set_ylabel("test success rate")
     ax.set_ylim(-0.03, 1.05)
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True, min_n_ticks=3))
     if not sub_all.empty:
@@ -122,7 +157,7 @@ def plot_panel(spec, panel_id, data, st: Style, ceiling, outputs):
     panel = spec.panel(panel_id)
     legend_key = spec.figures[panel.figure].get("legend", "label")
     fig, ax = plt.subplots(figsize=(5.6, 3.2), layout="constrained")
-    draw_panel(ax, panel, data, legend_key, st, ceiling)
+    draw_panel(ax, panel, data, legend_key, st, ceiling, spec)
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), frameon=False)
     sub = data[data["panel"] == panel_id]
     fig.text(0.01, 0.005, f"{provenance(sub, st)}; {band_note(st)}", fontsize=5.5, color="0.3",
@@ -144,7 +179,7 @@ def plot_figure(spec, fig_id, data, st: Style, ceiling, outputs):
     last_set = None
     for i, panel in enumerate(panels):
         ax = axes[i // cols][i % cols]
-        draw_panel(ax, panel, data, legend_key, st, ceiling)
+        draw_panel(ax, panel, data, legend_key, st, ceiling, spec)
         if i % cols:
             ax.set_ylabel("")
         row_end = (i % cols == cols - 1) or i == len(panels) - 1

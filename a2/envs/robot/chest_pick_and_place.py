@@ -75,7 +75,11 @@ class ChestPickAndPlaceEnv(RobotGoalEnv):
     block_high = (0.06, -0.04)
     inside = INSIDE
     above = ABOVE
-    camera_target = (-0.08, 0.04, 0.03)
+    # from the front right, above: the lid, the open chest and the block are all in view
+    camera_target = (0.0, 0.0, 0.03)
+    camera_distance = 0.6
+    camera_yaw = 45.0
+    camera_pitch = -45.0
 
     def _build_scene(self) -> None:
         self.chest = load_urdf_text(self._p, chest_lid_urdf(), [CHEST_XY[0], CHEST_XY[1], 0.0], useFixedBase=True)

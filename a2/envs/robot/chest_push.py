@@ -79,6 +79,11 @@ class ChestPushEnv(RobotGoalEnv):
     door_open = DOOR_OPEN
     chest_open = DOOR_OPEN
     target = TARGET
+    # from the front right, low: the door, its knob and the block are all in view
+    camera_target = (0.0, -0.03, 0.03)
+    camera_distance = 0.6
+    camera_yaw = 45.0
+    camera_pitch = -40.0
 
     def _build_scene(self) -> None:
         self.chest = load_urdf_text(self._p, chest_push_urdf(), [CHEST_X, 0.0, 0.0], useFixedBase=True)

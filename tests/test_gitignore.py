@@ -1,0 +1,33 @@
+""".gitignore admits exactly the small result files (run CSV/JSON, ceilings, reports, figures)."""
+
+import shutil
+import subprocess
+
+import pytest
+
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+pytestmark = pytest.mark.skipif(shutil.which("git") is None or not (REPO / ".git").exists(),
+                                reason="needs git and the repository's own checkout")
+
+RUN = "runs/chestpush-ddpg/eta0.75-tau0.3/seed11"
+KEPT = [f"results/{s}/{f}" for s in ("paper", "early")
+        for f in (f"{RUN}/progress.csv", f"{RUN}/run.json", "ceiling/chestpush.json", "claims.md", "stats.md")]
+KEPT += ["figures/paper/fig4a.png", "figures/early/fig4d.pdf"]
+IGNORED = [f"results/{s}/{f}" for s in ("paper", "early")
+           for f in (f"{RUN}/checkpoint.pt", f"{RUN}/progress.partial.csv", f"{RUN}/train.lock",
+                     f"{RUN}/checkpoint.broken-20261214T000000Z.pt", "logs/train/x.log", "tidy/fig4a.csv",
+                     "fig4.csv", "claims.html")]
+IGNORED += ["results/quick/runs/x/progress.csv", "results/smoke/claims.md", "figures/quick/fig4a.png"]
+
+
+def ignored(paths):
+    out = subprocess.run(["git", "check-ignore", "--no-index", *paths], cwd=REPO, capture_output=True, text=True)
+    return set(out.stdout.split())
+
+
+def test_result_files_are_admitted_and_everything_else_ignored():
+    assert ignored(KEPT) == set()
+    assert ignored(IGNORED) == set(IGNORED)
