@@ -46,7 +46,10 @@ def test_smoke_scale_runs_the_whole_dag(tmp_path):
     for cid in [f"C{i}" for i in range(1, 11)]:
         assert f"## {cid}:" in claims
     stats = pd.read_csv(wd / "results/smoke/stats.csv")
-    assert len(stats) == sum(len(p.variants) for p in spec.panels)
+    # statistics cover the success-curve panels; subgoals panels re-read the same runs
+    assert len(stats) == sum(len(p.variants) for f in spec.curve_figures() for p in spec.panels_of(f))
+    sub = pd.read_csv(wd / "results/smoke/subgoals.csv")
+    assert set(sub.subgoal.dropna().astype(int)) == {0, 1, 2, 3}  # ChestPickAndPlace, BlockStack: 4
 
     # the report renders from what the run left behind
     snakemake(wd, "--report", str(wd / "report.html"), "--config", "scale=smoke", f"seeds={seeds}")

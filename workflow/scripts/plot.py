@@ -67,7 +67,8 @@ class Style:
     scale: str
 
 
-SUBGOAL_STYLES = ("-", "--", ":", "-.")
+SUBGOAL_STYLES = (("-", "o"), ((0, (5, 2)), "s"), (":", "^"), ("-.", "D"))
+"""Line style and marker of subgoal i (colour = variant)."""
 
 
 def draw_subgoals(ax, spec: figspec.FigureSpec, panel: figspec.Panel, data: pd.DataFrame,
@@ -87,8 +88,9 @@ def draw_subgoals(ax, spec: figspec.FigureSpec, panel: figspec.Panel, data: pd.D
             text = f"{text} ({n}/{st.n_seeds} seeds)"
         for i in range(n_sub):
             c = curve(sub[sub["subgoal"] == i], "minmax", st.window, st.n_boot, st.boot_seed)
-            ax.plot(c["epoch"], c["mean"], color=v.color, linestyle=SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)],
-                    linewidth=1.4, marker="o", markersize=2.5, label=f"{text}: {i + 1}. {names[i]}")
+            style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
+            ax.plot(c["epoch"], c["mean"], color=v.color, linestyle=style, linewidth=1.4, marker=marker,
+                    markersize=3.5, label=f"{text}: {i + 1}. {names[i]}")
     ax.set_ylabel("demo-guided success")
 
 
@@ -132,7 +134,10 @@ def frame_axes(ax, panel: figspec.Panel, sub_all: pd.DataFrame) -> None:
     ax.set_ylim(-0.03, 1.05)
     ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True, min_n_ticks=3))
     if not sub_all.empty:
-        ax.set_xlim(sub_all["epoch"].min(), max(sub_all["epoch"].max(), sub_all["epoch"].min() + 1))
+        first, last = int(sub_all["epoch"].min()), int(sub_all["epoch"].max())
+        ax.set_xlim(first, max(last, first + 1))
+        if last - first < 10:  # few epochs: one tick per epoch (the locator would add fractions)
+            ax.set_xticks(range(first, max(last, first + 1) + 1))
     else:
         ax.text(0.5, 0.5, "no finished runs", transform=ax.transAxes, ha="center", va="center",
                 color="0.4")
@@ -182,6 +187,9 @@ def plot_figure(spec, fig_id, data, st: Style, ceiling, outputs):
         draw_panel(ax, panel, data, legend_key, st, ceiling, spec)
         if i % cols:
             ax.set_ylabel("")
+        if panel.study == "subgoals":  # every panel has its own subgoals: a legend each
+            ax.legend(fontsize=6, loc="best", framealpha=0.85)
+            continue
         row_end = (i % cols == cols - 1) or i == len(panels) - 1
         if row_end:
             handles, labels = ax.get_legend_handles_labels()
