@@ -117,7 +117,7 @@ def test_stats_and_claims_end_to_end(tree, spec):
     assert text.count("\n## C") == 10
     # the release's demonstrating "vanilla" is named wherever AD is compared with vanilla
     c1 = text[text.index("## C1:"):text.index("## C2:")]
-    assert "release's DQN 'vanilla' silently used demonstrations" in c1
+    assert "so its grid 'vanilla' ran our AD setting" in c1
     assert "Caveat" not in text[text.index("## C5:"):text.index("## C6:")]
     assert "<table>" in claims_mod.markdown_to_html(text, "t")
     assert claims_mod.to_latex(cl).count("\\\\") == 11  # header + ten claims

@@ -102,9 +102,10 @@ def by_name(panel: figspec.Panel, name: str) -> str:
     return next(v.id for v in panel.variants if v.name == name)
 
 
-RELEASE_VANILLA = ("The 2021 release's DQN 'vanilla' silently used demonstrations, so the paper's grid "
-                   "vanilla curves were probably demonstration curves; our vanilla never demonstrates, so "
-                   "a larger AD-vs-vanilla gap on the grid worlds than in the paper is expected here and "
+RELEASE_VANILLA = ("The 2021 release's DQN trainer demonstrated the last int(0.75 x 16) = 12 episodes of "
+                   "every cycle whatever the AD flag said, so its grid 'vanilla' ran our AD setting (eta 0.75, "
+                   "no AE) and the paper's grid vanilla curves are AD curves; our vanilla never demonstrates, "
+                   "so a larger AD-vs-vanilla gap on the grid worlds than in the paper is expected here and "
                    "is not evidence against the paper.")
 
 
