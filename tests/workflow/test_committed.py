@@ -26,3 +26,24 @@ def test_fig4a_redraws_from_the_committed_runs_without_training(tmp_path, spec):
     assert (wd / "figures/paper/fig4a.png").stat().st_size > 10_000
     tidy = (wd / "results/paper/tidy/fig4a.csv").read_text().splitlines()
     assert len(tidy) == 1 + 15 * 31  # header + 15 runs x 31 epochs
+
+
+def test_early_robot_runs_redraw_fig4d_without_training(tmp_path, spec):
+    """The committed early-scale ChestPush DDPG runs (paper budgets, first 3 epochs, seeds 11
+    and 22) are complete for fig4d: it plans no training even without allow_partial."""
+    runs = spec.panel_runs(spec.panel("fig4d"), [11, 22])
+    missing = [r.progress("early") for r in runs if not (REPO / r.progress("early")).exists()]
+    assert not missing, f"committed early-scale runs of fig4d are missing: {missing}"
+    wd = copy_workflow(tmp_path / "wf")
+    for r in runs:
+        shutil.copytree(REPO / r.dir("early"), wd / r.dir("early"))
+    ceiling = "results/early/ceiling/chestpush.json"
+    (wd / ceiling).parent.mkdir(parents=True)
+    shutil.copy2(REPO / ceiling, wd / ceiling)
+    cfg = ("--config", "scale=early", "seeds=[11,22]", "smoothing_window=1")
+    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "fig4d", *cfg).stdout)
+    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
+    snakemake(wd, "-j2", *NO_PROFILE, "fig4d", *cfg)
+    assert (wd / "figures/early/fig4d.png").stat().st_size > 10_000
+    tidy = (wd / "results/early/tidy/fig4d.csv").read_text().splitlines()
+    assert len(tidy) == 1 + 3 * 2 * 3  # header + 3 variants x 2 seeds x 3 epochs
