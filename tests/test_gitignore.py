@@ -15,12 +15,13 @@ pytestmark = pytest.mark.skipif(shutil.which("git") is None or not (REPO / ".git
 RUN = "runs/chestpush-ddpg/eta0.75-tau0.3/seed11"
 KEPT = [f"results/{s}/{f}" for s in ("paper", "early")
         for f in (f"{RUN}/progress.csv", f"{RUN}/run.json", "ceiling/chestpush.json", "claims.md", "stats.md")]
-KEPT += ["figures/paper/fig4a.png", "figures/early/fig4d.pdf"]
+KEPT += ["figures/paper/fig4a.png", "figures/early/fig4d.pdf", "figures/paper/tasks/chestpush_strip.png"]
 IGNORED = [f"results/{s}/{f}" for s in ("paper", "early")
            for f in (f"{RUN}/checkpoint.pt", f"{RUN}/progress.partial.csv", f"{RUN}/train.lock",
                      f"{RUN}/checkpoint.broken-20261214T000000Z.pt", "logs/train/x.log", "tidy/fig4a.csv",
                      "fig4.csv", "claims.html")]
-IGNORED += ["results/quick/runs/x/progress.csv", "results/smoke/claims.md", "figures/quick/fig4a.png"]
+IGNORED += ["results/quick/runs/x/progress.csv", "results/smoke/claims.md", "figures/quick/fig4a.png",
+            "figures/paper/tasks/chestpush_step09.png"]
 
 
 def ignored(paths):
