@@ -1,13 +1,13 @@
 """``a2 status [RESULTS_DIR]``: one table of every run folder under a results tree.
 
-A run folder is a folder holding ``run.json`` (``a2 train`` writes it before the first
-epoch). Each gets one state:
+A run folder is a folder holding ``run.partial.json`` (``a2 train`` writes it before the
+first epoch) or, once finished, ``run.json``. Each gets one state:
 
     finished     progress.csv exists
     running      its train.lock is held by a live process (the holder's pid is shown)
     interrupted  no live holder and not finished: rerun its command to resume
                  (from checkpoint.pt, or from the start when no epoch was saved)
-    broken       run.json or checkpoint.pt cannot be read (``a2 train --restart`` for the latter)
+    broken       run(.partial).json or checkpoint.pt cannot be read (``a2 train --restart`` for the latter)
 
 plus the epoch reached (of the run's ``epochs``), the last ``test_success``, the core-hours
 spent (``wall_s`` x threads / batch size: a batch shares its process between its runs) and an
@@ -109,13 +109,14 @@ def costs(info: dict[str, Any], done: int, row: dict[str, str] | None) -> tuple[
 
 
 def inspect(folder: Path) -> RunStatus:
-    """The state of one run folder (one holding run.json)."""
+    """The state of one run folder (one holding run.json or run.partial.json)."""
+    path = folder / ("run.json" if (folder / "run.json").exists() else "run.partial.json")
     try:
-        info = json.loads((folder / "run.json").read_text())
+        info = json.loads(path.read_text())
         if not isinstance(info, dict):
             raise ValueError("not a JSON object")
     except (OSError, ValueError) as err:
-        return RunStatus(folder, "broken", note=f"run.json unreadable ({type(err).__name__})")
+        return RunStatus(folder, "broken", note=f"{path.name} unreadable ({type(err).__name__})")
     epochs = info.get("epochs") if isinstance(info.get("epochs"), int) else None
     if (folder / "progress.csv").exists():
         done, row = last_row(folder / "progress.csv")
@@ -145,11 +146,11 @@ def inspect(folder: Path) -> RunStatus:
 
 
 def find_runs(root: Path) -> list[Path]:
-    """Every folder under ``root`` (itself included) that holds a run.json, sorted."""
+    """Every folder under ``root`` (itself included) that holds run.json or run.partial.json, sorted."""
     found = []
     for here, dirs, files in os.walk(root):
         dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-        if "run.json" in files:
+        if "run.json" in files or "run.partial.json" in files:
             found.append(Path(here))
     return sorted(found)
 
@@ -187,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     statuses = [inspect(folder) for folder in find_runs(root)]
     if not statuses:
-        print(f"a2 status: no run folders (folders holding run.json) under {root}")
+        print(f"a2 status: no run folders (folders holding run.json or run.partial.json) under {root}")
         return 0
     print(table(statuses, root))
     return 0

@@ -18,8 +18,9 @@ The last two are the workflow's layout (results/<scale>/runs/<task>-<agent>/...)
 
 Per run folder: while training, one row per finished epoch goes to
 ``progress.partial.csv`` and the run's full training state to ``checkpoint.pt`` (both
-written atomically after every epoch). ``progress.csv`` appears (atomic rename) only
-when every epoch is done, and the checkpoint is then removed (``--keep-checkpoint``
+written atomically after every epoch), its description to ``run.partial.json``.
+``run.json`` and then ``progress.csv`` appear (atomic writes) only when every epoch is
+done, so a folder holding them is a finished run and nothing else is, and the checkpoint is then removed (``--keep-checkpoint``
 keeps it). Rerunning the same command after a kill resumes every run from its
 checkpoint; finished runs are skipped (all finished: exit 0 at once); a folder of a
 different configuration is an error (exit 2). Bad flags fail with exit 2 before any work.
@@ -367,13 +368,20 @@ class RunFolder:
         self.partial = self.path / "progress.partial.csv"
         self.ckpt = self.path / "checkpoint.pt"
         self.runjson = self.path / "run.json"
+        self.partial_json = self.path / "run.partial.json"
+        """The run's description while it trains; renamed run.json by ``finish``."""
+
+    @property
+    def info_file(self) -> Path:
+        """run.json of a finished run, else run.partial.json."""
+        return self.runjson if self.runjson.exists() else self.partial_json
 
     def check_identity(self) -> None:
         """Refuse a folder that holds another configuration's run."""
-        if not self.runjson.exists():
+        if not self.info_file.exists():
             return
         try:
-            old = json.loads(self.runjson.read_text()).get("identity")
+            old = json.loads(self.info_file.read_text()).get("identity")
         except (OSError, ValueError, AttributeError):
             old = None
         if old is not None and old != self.ident:
@@ -595,7 +603,7 @@ def _run(args: argparse.Namespace, session: Session) -> int:
     resume(trainer, todo, states, done, loop_cfg)
     session.runs, session.epochs, session.saved_epoch = len(todo), loop_cfg.epochs, done
     for r, f in enumerate(todo):
-        write_json(f.runjson, run_info(args, f, trainer, loop_cfg, device, done, todo))
+        write_json(f.partial_json, run_info(args, f, trainer, loop_cfg, device, done, todo))
         write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
     train_batch(trainer, todo, loop_cfg, session)
     with stop_deferred(raise_after=False):  # all runs finish together; nothing is left to lose
@@ -609,10 +617,11 @@ def finish(args: argparse.Namespace, trainer, todo: list[RunFolder]) -> None:
     """Record the end in run.json, then make progress.csv appear (atomic rename)."""
     peak = peak_rss_mb()
     for f in todo:
-        info = json.loads(f.runjson.read_text())
+        info = json.loads(f.partial_json.read_text())
         info["finished"] = {"wall_s": trainer.runs[0].wall_s, "peak_rss_mb_process": peak,
                             "peak_rss_mb_per_run": peak / len(todo)}
         write_json(f.runjson, info)
+        f.partial_json.unlink()
         os.replace(f.partial, f.progress)
         if not args.keep_checkpoint:
             f.ckpt.unlink(missing_ok=True)

@@ -17,9 +17,10 @@ HEADER = "epoch,env_steps,grad_steps,wall_s,test_success\n"
 
 def make_run(folder: Path, epochs: int = 10, batch: int = 2, rows: int = 0, final: bool = False,
              wall_per_epoch: float = 360.0, checkpoint: bytes | None = None) -> Path:
-    """A run folder as a2 train leaves it: run.json, progress rows, maybe a checkpoint."""
+    """A run folder as a2 train leaves it: run.json (finished) or run.partial.json, progress
+    rows, maybe a checkpoint."""
     folder.mkdir(parents=True)
-    (folder / "run.json").write_text(json.dumps({"epochs": epochs, "threads": 1,
+    (folder / ("run.json" if final else "run.partial.json")).write_text(json.dumps({"epochs": epochs, "threads": 1,
                                                  "batch": {"size": batch, "runs": []}}))
     body = "".join(f"{e},{e * 10},{e * 5},{e * wall_per_epoch},{e / 10}\n" for e in range(1, rows + 1))
     (folder / ("progress.csv" if final else "progress.partial.csv")).write_text(HEADER + body)

@@ -78,6 +78,7 @@ def test_outputs_finished_rerun_and_config_mismatch(tmp_path, capsys):
                 "loss_actor"]:
         assert col in rows[0]
     assert not (out / "progress.partial.csv").exists() and not (out / "checkpoint.pt").exists()
+    assert not (out / "run.partial.json").exists()
     info = json.loads((out / "run.json").read_text())
     assert info["seed"] == 11 and info["scale"] == "smoke" and info["eta"] == 0.5 and info["tau"] == 0.3
     assert info["agent_config"]["gamma"] == 0.98 and info["loop"]["her_k"] == 4
@@ -298,6 +299,8 @@ def test_folder_lock_and_ctrl_c(tmp_path):
     assert last.startswith("a2 train: interrupted (Ctrl-C); the epoch in progress")
     assert "is lost. Rerun the same command to resume" in last and "last finished epoch" in last
     assert not (out / "progress.csv").exists() and (out / "checkpoint.pt").exists()
+    # an unfinished run holds no run.json, so nothing in it passes for a result
+    assert not (out / "run.json").exists() and (out / "run.partial.json").exists()
     saved = len(read(out / "progress.partial.csv"))
     again = cli(*flags)  # the same command resumes: the lock went with its holder
     try:
@@ -364,3 +367,4 @@ def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
     assert lines[1].startswith("  epoch 3/10: cycle 6/50, ")
     rep.end_epoch()
     assert rep.epoch_seconds == [125]
+

@@ -8,16 +8,22 @@ from conftest import REPO, copy_workflow, job_counts, snakemake
 NO_PROFILE = ("--workflow-profile", "none")
 
 
-def test_fig4a_redraws_from_the_committed_runs_without_training(tmp_path, spec):
-    runs = spec.panel_runs(spec.panel("fig4a"), [11, 22, 33, 44, 55])
-    missing = [r.progress("paper") for r in runs if not (REPO / r.progress("paper")).exists()]
-    assert not missing, f"committed paper-scale runs of fig4a are missing: {missing}"
+def workflow_with_committed(tmp_path, runs, scale: str, task: str):
+    """A workflow copy holding the committed runs of ``scale`` and ``task``'s ceiling."""
+    missing = [r.progress(scale) for r in runs if not (REPO / r.progress(scale)).exists()]
+    assert not missing, f"committed {scale}-scale runs are missing: {missing}"
     wd = copy_workflow(tmp_path / "wf")
     for r in runs:
-        shutil.copytree(REPO / r.dir("paper"), wd / r.dir("paper"))
-    ceiling = "results/paper/ceiling/griddoorkey15.json"
+        shutil.copytree(REPO / r.dir(scale), wd / r.dir(scale))
+    ceiling = f"results/{scale}/ceiling/{task}.json"
     (wd / ceiling).parent.mkdir(parents=True)
     shutil.copy2(REPO / ceiling, wd / ceiling)
+    return wd
+
+
+def test_fig4a_redraws_from_the_committed_runs_without_training(tmp_path, spec):
+    runs = spec.panel_runs(spec.panel("fig4a"), [11, 22, 33, 44, 55])
+    wd = workflow_with_committed(tmp_path, runs, "paper", "griddoorkey15")
     proc = snakemake(wd, "-n", *NO_PROFILE, "fig4a")
     counts = job_counts(proc.stdout)
     assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0, proc.stdout[-2000:]
@@ -32,14 +38,7 @@ def test_early_robot_runs_redraw_fig4d_without_training(tmp_path, spec):
     """The committed early-scale ChestPush DDPG runs (paper budgets, first 3 epochs, seeds 11
     and 22) are complete for fig4d: it plans no training even without allow_partial."""
     runs = spec.panel_runs(spec.panel("fig4d"), [11, 22])
-    missing = [r.progress("early") for r in runs if not (REPO / r.progress("early")).exists()]
-    assert not missing, f"committed early-scale runs of fig4d are missing: {missing}"
-    wd = copy_workflow(tmp_path / "wf")
-    for r in runs:
-        shutil.copytree(REPO / r.dir("early"), wd / r.dir("early"))
-    ceiling = "results/early/ceiling/chestpush.json"
-    (wd / ceiling).parent.mkdir(parents=True)
-    shutil.copy2(REPO / ceiling, wd / ceiling)
+    wd = workflow_with_committed(tmp_path, runs, "early", "chestpush")
     cfg = ("--config", "scale=early", "seeds=[11,22]", "smoothing_window=1")
     counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "fig4d", *cfg).stdout)
     assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
