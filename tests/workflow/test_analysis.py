@@ -183,8 +183,9 @@ def test_subgoals_panel_has_one_row_per_subgoal_and_draws_each(tree, spec):
     labels = ax.get_legend_handles_labels()[1]
     plt.close(fig)
     assert labels[0] == "vanilla (no runs yet)"
-    assert labels[1:] == ["ADAE (1/2 seeds): 1. door open", "ADAE (1/2 seeds): 2. behind block",
-                          "ADAE (1/2 seeds): 3. block in chest"]
+    # one entry per variant (its colour), then one per subgoal (its line style)
+    assert labels[1:] == ["ADAE (1/2 seeds)", "1. door open", "2. behind block", "3. block in chest"]
+    assert len([line for line in ax.get_lines() if len(line.get_xdata())]) == 3  # a curve per subgoal
     # statistics and claims never read a subgoals figure
     assert "subgoals" not in spec.curve_figures() and spec.curve_figures() == ["fig3", "fig4"]
 

@@ -73,7 +73,11 @@ SUBGOAL_STYLES = (("-", "o"), ((0, (5, 2)), "s"), (":", "^"), ("-.", "D"))
 
 def draw_subgoals(ax, spec: figspec.FigureSpec, panel: figspec.Panel, data: pd.DataFrame,
                   legend_key: str, st: Style) -> None:
-    """Mean demonstration-guided success of each subgoal, per variant (no band: many lines)."""
+    """Mean demonstration-guided success of each subgoal, per variant (no band: many lines).
+
+    Colour is the variant and line style the subgoal, so the legend lists each once
+    (variants first, then the subgoals in a neutral grey) instead of every pair.
+    """
     sub_all = data[data["panel"] == panel.id]
     n_sub = int(sub_all["subgoal"].max()) + 1 if len(sub_all) else 0
     names = spec.subgoal_names(panel.task, n_sub)
@@ -84,13 +88,17 @@ def draw_subgoals(ax, spec: figspec.FigureSpec, panel: figspec.Panel, data: pd.D
             ax.plot([], [], color=v.color, label=f"{text} (no runs yet)")
             continue
         n = sub["seed"].nunique()
-        if n < st.n_seeds:
-            text = f"{text} ({n}/{st.n_seeds} seeds)"
+        ax.plot([], [], color=v.color, linewidth=1.4,
+                label=f"{text} ({n}/{st.n_seeds} seeds)" if n < st.n_seeds else text)
         for i in range(n_sub):
             c = curve(sub[sub["subgoal"] == i], "minmax", st.window, st.n_boot, st.boot_seed)
             style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
             ax.plot(c["epoch"], c["mean"], color=v.color, linestyle=style, linewidth=1.4, marker=marker,
-                    markersize=3.5, label=f"{text}: {i + 1}. {names[i]}")
+                    markersize=3.5)
+    for i in range(n_sub):
+        style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
+        ax.plot([], [], color="0.45", linestyle=style, linewidth=1.2, marker=marker, markersize=3.5,
+                label=f"{i + 1}. {names[i]}")
     ax.set_ylabel("demo-guided success")
 
 
@@ -188,7 +196,7 @@ def plot_figure(spec, fig_id, data, st: Style, ceiling, outputs):
         if i % cols:
             ax.set_ylabel("")
         if panel.study == "subgoals":  # every panel has its own subgoals: a legend each
-            ax.legend(fontsize=6, loc="best", framealpha=0.85)
+            ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
             continue
         row_end = (i % cols == cols - 1) or i == len(panels) - 1
         if row_end:
