@@ -108,15 +108,30 @@ def costs(info: dict[str, Any], done: int, row: dict[str, str] | None) -> tuple[
     return spent, spent / done * max(0, epochs - done)
 
 
+def read_info(folder: Path) -> tuple[dict[str, Any] | None, str]:
+    """(run.json, or run.partial.json of an unfinished run; why not when neither reads).
+
+    A run that finishes while we look deletes run.partial.json just after writing run.json,
+    so a partial file that vanishes sends us back to run.json once."""
+    for _ in range(2):
+        path = folder / ("run.json" if (folder / "run.json").exists() else "run.partial.json")
+        try:
+            info = json.loads(path.read_text())
+        except FileNotFoundError:
+            continue
+        except (OSError, ValueError) as err:
+            return None, f"{path.name} unreadable ({type(err).__name__})"
+        if isinstance(info, dict):
+            return info, ""
+        return None, f"{path.name} unreadable (not a JSON object)"
+    return None, "run.json and run.partial.json both missing"
+
+
 def inspect(folder: Path) -> RunStatus:
     """The state of one run folder (one holding run.json or run.partial.json)."""
-    path = folder / ("run.json" if (folder / "run.json").exists() else "run.partial.json")
-    try:
-        info = json.loads(path.read_text())
-        if not isinstance(info, dict):
-            raise ValueError("not a JSON object")
-    except (OSError, ValueError) as err:
-        return RunStatus(folder, "broken", note=f"{path.name} unreadable ({type(err).__name__})")
+    info, problem = read_info(folder)
+    if info is None:
+        return RunStatus(folder, "broken", note=problem)
     epochs = info.get("epochs") if isinstance(info.get("epochs"), int) else None
     if (folder / "progress.csv").exists():
         done, row = last_row(folder / "progress.csv")

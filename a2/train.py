@@ -20,10 +20,12 @@ Per run folder: while training, one row per finished epoch goes to
 ``progress.partial.csv`` and the run's full training state to ``checkpoint.pt`` (both
 written atomically after every epoch), its description to ``run.partial.json``.
 ``run.json`` and then ``progress.csv`` appear (atomic writes) only when every epoch is
-done, so a folder holding them is a finished run and nothing else is, and the checkpoint is then removed (``--keep-checkpoint``
-keeps it). Rerunning the same command after a kill resumes every run from its
-checkpoint; finished runs are skipped (all finished: exit 0 at once); a folder of a
-different configuration is an error (exit 2). Bad flags fail with exit 2 before any work.
+done, so a folder holding progress.csv is a finished run and nothing else is; once every
+run of the batch has it, the checkpoints are removed (``--keep-checkpoint`` keeps them).
+Rerunning the same command after a kill resumes every run from its checkpoint, first
+bringing level any runs a SIGKILL left an epoch behind the others; finished runs are
+skipped (all finished: exit 0 at once); a folder of a different configuration is an
+error (exit 2). Bad flags fail with exit 2 before any work.
 
 Safety: each run folder holds ``train.lock``, locked (``flock``) by the process training
 it for as long as it lives, so a second ``a2 train`` on the same folder stops at once
@@ -99,7 +101,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scale", required=True,
                    help="budget: paper | early | quick | smoke (required: the workflow's default is paper, "
                         "so a silent default here would train a different budget)")
-    p.add_argument("--out", required=True, help="output folder (see the batch layouts above)")
+    p.add_argument("--out", required=True,
+                   help="output folder: with --seed the run's own folder; with --seeds DIR/seed<N>/ "
+                        "per seed; with --run DIR/eta<E>-tau<T>/seed<N>/ per run")
     p.add_argument("--device", default="auto", help="auto | cpu | cuda (default auto)")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     p.add_argument("--epochs", type=int, default=None,
@@ -329,6 +333,22 @@ def read_holder(lock: Path) -> str:
         return "a process that has not written its details yet"
 
 
+def take_lock(fd: int, patience: float = 1.0) -> bool:
+    """Lock ``fd`` exclusively, retrying for ``patience`` seconds: ``a2 status`` takes a shared
+    lock for an instant to see whether a run is alive, which must not make a start fail."""
+    import fcntl
+
+    deadline = time.monotonic() + patience
+    while True:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+        except BlockingIOError:
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.05)
+
+
 def acquire_lock(folder: Path) -> int:
     """Lock ``folder`` for this process (its open descriptor); UsageError naming the holder.
 
@@ -340,11 +360,7 @@ def acquire_lock(folder: Path) -> int:
     except OSError as err:
         raise UsageError(f"cannot create the lock file {lock} ({err.strerror}); choose an --out "
                          "folder you can write to") from None
-    try:
-        import fcntl
-
-        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except BlockingIOError:
+    if not take_lock(fd):
         os.close(fd)
         raise UsageError(f"{folder} is being trained by another process ({read_holder(lock)}); "
                          "wait for it to finish, or stop it and rerun this command to resume") from None
@@ -369,7 +385,8 @@ class RunFolder:
         self.ckpt = self.path / "checkpoint.pt"
         self.runjson = self.path / "run.json"
         self.partial_json = self.path / "run.partial.json"
-        """The run's description while it trains; renamed run.json by ``finish``."""
+        """The run's description while it trains; ``finish`` writes it, completed, as run.json
+        and deletes it."""
 
     @property
     def info_file(self) -> Path:
@@ -464,14 +481,9 @@ def load_states(todo: list[RunFolder], restart: bool) -> list[dict[str, Any] | N
     return states
 
 
-def check_level(todo: list[RunFolder], states: list[dict[str, Any] | None]) -> int:
-    """The epoch every run of the batch stands at; they must all stand at the same one."""
-    epochs = {f.path: (0 if s is None else int(s["epoch"])) for f, s in zip(todo, states)}
-    if len(set(epochs.values())) > 1:
-        listing = ", ".join(f"{p} at epoch {e}" for p, e in epochs.items())
-        raise UsageError(f"the runs of this batch stand at different epochs ({listing}); train them "
-                         "in separate commands (one per epoch reached) to bring them level")
-    return next(iter(epochs.values()))
+def epoch_of(state: dict[str, Any] | None) -> int:
+    """The epoch a run's checkpoint stands at (0 without one)."""
+    return 0 if state is None else int(state["epoch"])
 
 
 # ---------------------------------------------------------------------------- run
@@ -593,37 +605,77 @@ def _run(args: argparse.Namespace, session: Session) -> int:
     if not todo:
         return 0
     states = load_states(todo, args.restart)
-    done = check_level(todo, states)
 
     import torch
 
     torch.set_num_threads(int(args.threads))
     device = resolve_device(args.device)
+    session.runs = len(todo)
+    catch_up(args, todo, states, device, session)
+    done = epoch_of(states[0])
     trainer, loop_cfg = build_trainer(args, todo, device)
     resume(trainer, todo, states, done, loop_cfg)
-    session.runs, session.epochs, session.saved_epoch = len(todo), loop_cfg.epochs, done
-    for r, f in enumerate(todo):
-        write_json(f.partial_json, run_info(args, f, trainer, loop_cfg, device, done, todo))
-        write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
+    del states  # the trainer holds its own copies; these would double the memory of a resumed batch
+    start_folders(args, trainer, todo, loop_cfg, device, done, session)
     train_batch(trainer, todo, loop_cfg, session)
     with stop_deferred(raise_after=False):  # all runs finish together; nothing is left to lose
         finish(args, trainer, todo)
-    for run_ in trainer.runs:
-        run_.env.close()
+        for run_ in trainer.runs:
+            run_.env.close()
     return 0
 
 
+def start_folders(args, trainer, todo: list[RunFolder], loop_cfg, device: str, done: int,
+                  session: Session) -> None:
+    """Describe each run in run.partial.json and write its rows so far, before training on."""
+    session.epochs, session.saved_epoch = loop_cfg.epochs, done
+    for r, f in enumerate(todo):
+        write_json(f.partial_json, run_info(args, f, trainer, loop_cfg, device, done, todo))
+        write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
+
+
+def catch_up(args, todo: list[RunFolder], states: list[dict[str, Any] | None], device: str,
+             session: Session) -> None:
+    """Bring the runs of a batch to one epoch before they train together (``states`` updated).
+
+    A kill that no signal handler sees (SIGKILL, the OOM killer, a scheduler's hard limit)
+    can land between two runs' checkpoints, and a batch may also be re-formed from runs that
+    were trained apart. The runs furthest behind then train first, as a batch of their own,
+    up to the next epoch some run stands at, until all are level. This is exact: a run's
+    rows do not depend on the batch it is trained in (wall_s aside)."""
+    while len({epoch_of(s) for s in states}) > 1:
+        low = min(epoch_of(s) for s in states)
+        target = min(epoch_of(s) for s in states if epoch_of(s) > low)
+        behind = [i for i, s in enumerate(states) if epoch_of(s) == low]
+        group = [todo[i] for i in behind]
+        print(f"a2 train: {len(group)} of the {len(todo)} run(s) stand at epoch {low}, the others "
+              f"further on; training those to epoch {target} first", flush=True)
+        trainer, loop_cfg = build_trainer(args, group, device)
+        resume(trainer, group, [states[i] for i in behind], low, loop_cfg)
+        start_folders(args, trainer, group, loop_cfg, device, low, session)
+        session.runs = len(todo)
+        train_batch(trainer, group, loop_cfg, session, until=target)
+        for run_ in trainer.runs:
+            run_.env.close()
+        del trainer
+        for i in behind:
+            states[i] = todo[i].load_checkpoint()
+
+
 def finish(args: argparse.Namespace, trainer, todo: list[RunFolder]) -> None:
-    """Record the end in run.json, then make progress.csv appear (atomic rename)."""
+    """Record the end in run.json, then make progress.csv appear (atomic rename), run by run;
+    checkpoints go only once every run has its progress.csv, so a kill in between leaves each
+    run either finished or resumable."""
     peak = peak_rss_mb()
-    for f in todo:
+    for r, f in enumerate(todo):
         info = json.loads(f.partial_json.read_text())
-        info["finished"] = {"wall_s": trainer.runs[0].wall_s, "peak_rss_mb_process": peak,
+        info["finished"] = {"wall_s": trainer.runs[r].wall_s, "peak_rss_mb_process": peak,
                             "peak_rss_mb_per_run": peak / len(todo)}
         write_json(f.runjson, info)
         f.partial_json.unlink()
         os.replace(f.partial, f.progress)
-        if not args.keep_checkpoint:
+    if not args.keep_checkpoint:
+        for f in todo:
             f.ckpt.unlink(missing_ok=True)
 
 
@@ -722,12 +774,14 @@ class CycleReporter:
             self.say(self.line(k, now))
 
 
-def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | None = None) -> None:
-    """Epoch after epoch: train, then checkpoint and extend progress of every run."""
+def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | None = None,
+                until: int | None = None) -> None:
+    """Epoch after epoch (to the last, or to epoch ``until``): train, then checkpoint and
+    extend progress of every run."""
     E, C = loop_cfg.epochs, loop_cfg.cycles
     t_start, done_at_start = time.perf_counter(), trainer.epoch
     report = CycleReporter(E, C, loop_cfg.episodes_per_cycle, len(todo))
-    while not trainer.done():
+    while not trainer.done() and (until is None or trainer.epoch < until):
         report.start_epoch(trainer.epoch)
         rows = trainer.run_epoch(report)
         report.end_epoch()

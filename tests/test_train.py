@@ -154,17 +154,67 @@ def test_seeds_layout_and_finished_runs_are_skipped(tmp_path, capsys):
     assert (out / "seed1" / "progress.csv").read_text() == before
 
 
-def test_batch_resume_after_sigkill(tmp_path):
+def test_batch_resume_after_sigkill_brings_runs_level_first(tmp_path):
+    """A SIGKILL can fall between two runs' checkpoints: the rerun trains the runs that are
+    behind alone up to the others, then all together, and every run ends as if never killed."""
     flags = ["--task", "pointreach", "--agent", "sac", "--scale", "smoke", "--epochs", "12", *MIXED]
     ref, c = tmp_path / "ref", tmp_path / "c"
     assert cli(*flags, "--out", str(ref)).wait(180) == 0
     kill_after_epochs(cli(*flags, "--out", str(c)), c / SOLO[2][0] / "progress.partial.csv", 3)
     assert not any((c / sub / "progress.csv").exists() for sub, _ in SOLO)
+    behind = c / SOLO[0][0]  # as if killed before this run's first checkpoint was written
+    (behind / "checkpoint.pt").unlink()
+    (behind / "progress.partial.csv").unlink()
     pr = cli(*flags, "--out", str(c))
     text = pr.communicate(timeout=180)[0]
-    assert pr.returncode == 0 and "resuming 3 run(s)" in text, text
+    assert pr.returncode == 0 and "1 of the 3 run(s) stand at epoch 0" in text, text
+    assert "resuming 3 run(s)" in text, text
     for sub, _ in SOLO:
-        assert read(c / sub / "progress.csv") == read(ref / sub / "progress.csv")
+        rows = read(c / sub / "progress.csv")
+        assert rows == read(ref / sub / "progress.csv")
+        with open(c / sub / "progress.csv") as fh:
+            last_wall = float(list(csv.DictReader(fh))[-1]["wall_s"])
+        finished = json.loads((c / sub / "run.json").read_text())["finished"]
+        assert finished["wall_s"] == pytest.approx(last_wall, abs=1e-3)  # each run's own time
+        assert not (c / sub / "checkpoint.pt").exists()
+
+
+def test_a_stop_signal_while_finishing_leaves_a_finished_run(tmp_path, monkeypatch):
+    """SIGTERM arriving as the last files are written (here: as the envs close) must not turn
+    a finished run into a failed command, which Snakemake would answer by deleting it."""
+    import a2.train as train
+
+    real = train.make_env
+
+    def make_env(task):
+        env = real(task)
+        close = env.close
+
+        def close_after_a_signal():
+            os.kill(os.getpid(), signal.SIGTERM)
+            close()
+
+        env.close = close_after_a_signal
+        return env
+
+    monkeypatch.setattr(train, "make_env", make_env)
+    out = tmp_path / "run"
+    assert main(["train", *BASE, "--out", str(out)]) == 0
+    assert (out / "progress.csv").exists() and (out / "run.json").exists()
+    assert not (out / "checkpoint.pt").exists() and not (out / "run.partial.json").exists()
+
+
+def test_a_status_probe_does_not_stop_a_start(tmp_path):
+    """``a2 status`` holds a shared lock on train.lock for an instant; a start waits it out."""
+    import fcntl
+    import threading
+
+    out = tmp_path / "run"
+    out.mkdir()
+    with open(out / "train.lock", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        threading.Timer(0.3, lambda: fcntl.flock(fh, fcntl.LOCK_UN)).start()
+        assert main(["train", *BASE, "--out", str(out)]) == 0
 
 
 def test_batch_on_cuda_when_a_gpu_is_present(tmp_path):

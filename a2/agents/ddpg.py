@@ -5,7 +5,8 @@ The actor loss matters: trained on the first critic alone, the actor of our Ches
 saturated (its tanh pre-activations beyond +-3 for about 45% of actions within 160
 episodes) and drove the gripper into the workspace corners, so no subgoal was ever
 reached; with the min of both critics the door-opening subgoal reached 0.85 in the same
-budget (docs/method.md section 5, README "Differences from the original release").
+budget (the measurement is in README "Differences from the original release"; the rule is
+the "actor loss" row of docs/method.md section 5).
 
 Exploration is epsilon-Gaussian: with probability eps a uniform action in [-1, 1],
 otherwise actor action + N(0, sigma), clipped; Eq. 2 scales both with adaptive

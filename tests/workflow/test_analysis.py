@@ -186,6 +186,7 @@ def test_subgoals_panel_has_one_row_per_subgoal_and_draws_each(tree, spec):
     # one entry per variant (its colour), then one per subgoal (its line style)
     assert labels[1:] == ["ADAE (1/2 seeds)", "1. door open", "2. behind block", "3. block in chest"]
     assert len([line for line in ax.get_lines() if len(line.get_xdata())]) == 3  # a curve per subgoal
+    assert "no band" in plot.band_note(plot.Style("minmax", 1, 2, 100, 0, "early"), subgoals=True)
     # statistics and claims never read a subgoals figure
     assert "subgoals" not in spec.curve_figures() and spec.curve_figures() == ["fig3", "fig4"]
 

@@ -151,9 +151,12 @@ def frame_axes(ax, panel: figspec.Panel, sub_all: pd.DataFrame) -> None:
                 color="0.4")
 
 
-def band_note(st: Style) -> str:
-    what = "min-max across seeds" if st.band == "minmax" else "95% bootstrap CI of the mean"
+def band_note(st: Style, subgoals: bool = False) -> str:
+    """How the lines were made; subgoal panels draw no band (too many lines), so they say none."""
     smooth = f"{st.window}-epoch running mean" if st.window > 1 else "no smoothing"
+    if subgoals:
+        return f"line: mean over seeds, no band; {smooth}"
+    what = "min-max across seeds" if st.band == "minmax" else "95% bootstrap CI of the mean"
     return f"line: mean over seeds; band: {what}; {smooth}"
 
 
@@ -173,7 +176,8 @@ def plot_panel(spec, panel_id, data, st: Style, ceiling, outputs):
     draw_panel(ax, panel, data, legend_key, st, ceiling, spec)
     ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), frameon=False)
     sub = data[data["panel"] == panel_id]
-    fig.text(0.01, 0.005, f"{provenance(sub, st)}; {band_note(st)}", fontsize=5.5, color="0.3",
+    note = f"{provenance(sub, st)}; {band_note(st, panel.study == 'subgoals')}"
+    fig.text(0.01, 0.005, note, fontsize=5.5, color="0.3",
              ha="left", va="bottom")
     fig.get_layout_engine().set(h_pad=0.12)
     for out in outputs:
@@ -208,7 +212,7 @@ def plot_figure(spec, fig_id, data, st: Style, ceiling, outputs):
     for j in range(len(panels), rows * cols):
         axes[j // cols][j % cols].set_visible(False)
     fig.suptitle(f"{fig_id.replace('fig', 'Fig. ')}: {decl.get('title', '')}\n"
-                 f"({provenance(data, st)}; {band_note(st)})", fontsize=9)
+                 f"({provenance(data, st)}; {band_note(st, fig_id not in spec.curve_figures())})", fontsize=9)
     for out in outputs:
         fig.savefig(out, dpi=150)
     plt.close(fig)
