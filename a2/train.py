@@ -722,7 +722,30 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
         "versions": versions(), "git_commit": git_commit(),
         "command": sys.argv, "host": platform.node(),
         "wall_columns": list(WALL_COLUMNS), "resumed_from_epoch": resumed,
+        "code_history": code_history(f, resumed),
     }
+
+
+def code_history(f: RunFolder, resumed: int) -> list[dict[str, Any]]:
+    """Which code trained which epochs: ``[{"from_epoch": e, "git_commit": c}, ...]``.
+
+    A run resumed across sessions may be trained on by several commits; the numbers must
+    not change between them, but a reader should be able to see that they did. The entries
+    of the folder's earlier description are kept (a description written before this field
+    existed gives its one start), and this start is added when its commit is new."""
+    history: list[dict[str, Any]] = []
+    if resumed and f.info_file.exists():
+        try:
+            old = json.loads(f.info_file.read_text())
+            history = old.get("code_history") or [
+                {"from_epoch": int(old.get("resumed_from_epoch", 0)), "git_commit": old.get("git_commit")}]
+        except (OSError, ValueError, AttributeError, TypeError):
+            history = []
+    history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
+    commit = git_commit()
+    if not history or history[-1].get("git_commit") != commit:
+        history.append({"from_epoch": resumed, "git_commit": commit})
+    return history
 
 
 def duration(seconds: float) -> str:

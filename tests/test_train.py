@@ -418,3 +418,26 @@ def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
     rep.end_epoch()
     assert rep.epoch_seconds == [125]
 
+
+
+def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch):
+    """A run resumed under newer code says so: run.json lists each commit and its first epoch."""
+    import a2.train as train
+
+    out, flags = tmp_path / "run", [*BASE, "--epochs", "3"]
+    real = train.train_batch
+
+    def stop_after_one(trainer, todo, loop_cfg, session=None, until=None):
+        real(trainer, todo, loop_cfg, session, until=1)
+        raise train.Stopped(signal.SIGTERM)
+
+    monkeypatch.setattr(train, "git_commit", lambda: "a" * 40)
+    monkeypatch.setattr(train, "train_batch", stop_after_one)
+    assert main(["train", *flags, "--out", str(out)]) == 143
+    monkeypatch.setattr(train, "train_batch", real)
+    monkeypatch.setattr(train, "git_commit", lambda: "b" * 40)
+    assert main(["train", *flags, "--out", str(out)]) == 0
+    info = json.loads((out / "run.json").read_text())
+    assert info["code_history"] == [{"from_epoch": 0, "git_commit": "a" * 40},
+                                    {"from_epoch": 1, "git_commit": "b" * 40}]
+    assert info["git_commit"] == "b" * 40 and info["resumed_from_epoch"] == 1
