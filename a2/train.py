@@ -277,6 +277,17 @@ def git_commit() -> str | None:
         return None
 
 
+def git_dirty() -> bool | None:
+    """Whether the code that trains (``a2/`` of this checkout) differs from its commit: a run
+    trained from uncommitted code must not pass for one of ``git_commit``. None without git."""
+    try:
+        out = subprocess.run(["git", "status", "--porcelain", "--", ":/a2", ":/pyproject.toml"],
+                             capture_output=True, text=True, timeout=5, cwd=Path(__file__).resolve().parent)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return bool(out.stdout.strip()) if out.returncode == 0 else None
+
+
 def versions() -> dict[str, str]:
     import importlib.metadata as md
 
@@ -719,7 +730,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
                 "action_space": repr(trainer.runs[0].env.action_space)},
         "device": device, "threads": int(args.threads),
         "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
-        "versions": versions(), "git_commit": git_commit(),
+        "versions": versions(), "git_commit": git_commit(), "git_dirty": git_dirty(),
         "command": sys.argv, "host": platform.node(),
         "wall_columns": list(WALL_COLUMNS), "resumed_from_epoch": resumed,
         "code_history": code_history(f, resumed),
@@ -727,7 +738,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
 
 
 def code_history(f: RunFolder, resumed: int) -> list[dict[str, Any]]:
-    """Which code trained which epochs: ``[{"from_epoch": e, "git_commit": c}, ...]``.
+    """Which code trained which epochs: ``[{"from_epoch": e, "git_commit": c, "git_dirty": d}, ...]``.
 
     A run resumed across sessions may be trained on by several commits; the numbers must
     not change between them, but a reader should be able to see that they did. The entries
@@ -742,9 +753,9 @@ def code_history(f: RunFolder, resumed: int) -> list[dict[str, Any]]:
         except (OSError, ValueError, AttributeError, TypeError):
             history = []
     history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
-    commit = git_commit()
-    if not history or history[-1].get("git_commit") != commit:
-        history.append({"from_epoch": resumed, "git_commit": commit})
+    here = {"git_commit": git_commit(), "git_dirty": git_dirty()}
+    if not history or any(history[-1].get(k) != v for k, v in here.items()):
+        history.append({"from_epoch": resumed, **here})
     return history
 
 

@@ -432,12 +432,38 @@ def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch)
         raise train.Stopped(signal.SIGTERM)
 
     monkeypatch.setattr(train, "git_commit", lambda: "a" * 40)
+    monkeypatch.setattr(train, "git_dirty", lambda: True)
     monkeypatch.setattr(train, "train_batch", stop_after_one)
     assert main(["train", *flags, "--out", str(out)]) == 143
     monkeypatch.setattr(train, "train_batch", real)
     monkeypatch.setattr(train, "git_commit", lambda: "b" * 40)
+    monkeypatch.setattr(train, "git_dirty", lambda: False)
     assert main(["train", *flags, "--out", str(out)]) == 0
     info = json.loads((out / "run.json").read_text())
-    assert info["code_history"] == [{"from_epoch": 0, "git_commit": "a" * 40},
-                                    {"from_epoch": 1, "git_commit": "b" * 40}]
+    assert info["code_history"] == [{"from_epoch": 0, "git_commit": "a" * 40, "git_dirty": True},
+                                    {"from_epoch": 1, "git_commit": "b" * 40, "git_dirty": False}]
     assert info["git_commit"] == "b" * 40 and info["resumed_from_epoch"] == 1
+
+
+def test_git_dirty_sees_uncommitted_code(tmp_path, monkeypatch):
+    """git_dirty is True exactly when the checkout's a2/ differs from its commit."""
+    import shutil
+
+    import a2.train as train
+
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    repo = tmp_path / "repo"
+    (repo / "a2").mkdir(parents=True)
+    (repo / "a2" / "m.py").write_text("x = 1\n")
+    (repo / "README.md").write_text("text\n")
+    env = {**os.environ, "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
+           "GIT_COMMITTER_EMAIL": "t@t"}
+    for cmd in (["init", "-q"], ["add", "-A"], ["commit", "-qm", "c"]):
+        subprocess.run(["git", *cmd], cwd=repo, check=True, env=env)
+    monkeypatch.setattr(train, "__file__", str(repo / "a2" / "train.py"))  # as if installed there
+    assert train.git_dirty() is False
+    (repo / "README.md").write_text("other text\n")  # prose is not code
+    assert train.git_dirty() is False
+    (repo / "a2" / "m.py").write_text("x = 2\n")
+    assert train.git_dirty() is True

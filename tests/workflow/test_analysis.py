@@ -208,3 +208,19 @@ def test_early_scale_cost_comes_from_the_paper_rows_per_epoch():
     runs = [figspec.Run("chestpush", "ddpg", "0", "none", s) for s in (11, 22)]
     assert figspec.estimate_core_hours(runs, "early", table) == (pytest.approx(2 * 1810 / 3600), [])
     assert figspec.runtime_minutes("chestpush", "ddpg", "early", table, 1.5, 99) == 46 + 5
+
+
+def test_a_redrawn_figure_has_the_same_bytes(tmp_path):
+    """Committed figures change only when their data or style do (no creation date in PDFs)."""
+    import matplotlib.pyplot as plt
+
+    outs = []
+    for name in ("one", "two"):
+        fig, ax = plt.subplots()
+        ax.plot([1, 2, 3], [0.0, 0.5, 1.0])
+        for ext in ("pdf", "png"):
+            plot.save(fig, str(tmp_path / f"{name}.{ext}"))
+        plt.close(fig)
+        outs.append([(tmp_path / f"{name}.{ext}").read_bytes() for ext in ("pdf", "png")])
+    assert outs[0] == outs[1]
+    assert b"/CreationDate" not in outs[0][0]  # what would differ between two redraws

@@ -151,6 +151,13 @@ def frame_axes(ax, panel: figspec.Panel, sub_all: pd.DataFrame) -> None:
                 color="0.4")
 
 
+def save(fig, out: str) -> None:
+    """Write a figure so that the same data give the same bytes: a PDF's creation date is left
+    out, or every redraw would change the committed figures."""
+    meta = {"CreationDate": None} if str(out).endswith(".pdf") else {}
+    fig.savefig(out, dpi=150, metadata=meta)
+
+
 def band_note(st: Style, subgoals: bool = False) -> str:
     """How the lines were made; subgoal panels draw no band (too many lines), so they say none."""
     smooth = f"{st.window}-epoch running mean" if st.window > 1 else "no smoothing"
@@ -181,7 +188,7 @@ def plot_panel(spec, panel_id, data, st: Style, ceiling, outputs):
              ha="left", va="bottom")
     fig.get_layout_engine().set(h_pad=0.12)
     for out in outputs:
-        fig.savefig(out, dpi=150)
+        save(fig, out)
     plt.close(fig)
 
 
@@ -214,7 +221,7 @@ def plot_figure(spec, fig_id, data, st: Style, ceiling, outputs):
     fig.suptitle(f"{fig_id.replace('fig', 'Fig. ')}: {decl.get('title', '')}\n"
                  f"({provenance(data, st)}; {band_note(st, fig_id not in spec.curve_figures())})", fontsize=9)
     for out in outputs:
-        fig.savefig(out, dpi=150)
+        save(fig, out)
     plt.close(fig)
 
 
