@@ -2,6 +2,7 @@
 
 import shutil
 
+import pytest
 from conftest import REPO, copy_workflow, job_counts, snakemake
 
 
@@ -21,17 +22,18 @@ def workflow_with_committed(tmp_path, runs, scale: str, task: str):
     return wd
 
 
-def test_fig4a_redraws_from_the_committed_runs_without_training(tmp_path, spec):
-    runs = spec.panel_runs(spec.panel("fig4a"), [11, 22, 33, 44, 55])
-    wd = workflow_with_committed(tmp_path, runs, "paper", "griddoorkey15")
-    proc = snakemake(wd, "-n", *NO_PROFILE, "fig4a")
+@pytest.mark.parametrize("panel,task,epochs", [("fig4a", "griddoorkey15", 31), ("fig4b", "griddoorkey25", 51)])
+def test_paper_panel_redraws_from_the_committed_runs_without_training(tmp_path, spec, panel, task, epochs):
+    runs = spec.panel_runs(spec.panel(panel), [11, 22, 33, 44, 55])
+    wd = workflow_with_committed(tmp_path, runs, "paper", task)
+    proc = snakemake(wd, "-n", *NO_PROFILE, panel)
     counts = job_counts(proc.stdout)
     assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0, proc.stdout[-2000:]
     assert counts["plot_panel"] == 1 and counts["aggregate_panel"] == 1
-    snakemake(wd, "-j2", *NO_PROFILE, "fig4a")
-    assert (wd / "figures/paper/fig4a.png").stat().st_size > 10_000
-    tidy = (wd / "results/paper/tidy/fig4a.csv").read_text().splitlines()
-    assert len(tidy) == 1 + 15 * 31  # header + 15 runs x 31 epochs
+    snakemake(wd, "-j2", *NO_PROFILE, panel)
+    assert (wd / f"figures/paper/{panel}.png").stat().st_size > 10_000
+    tidy = (wd / f"results/paper/tidy/{panel}.csv").read_text().splitlines()
+    assert len(tidy) == 1 + 15 * epochs  # header + 15 runs x all their epochs
 
 
 def test_early_robot_runs_redraw_fig4d_without_training(tmp_path, spec):
