@@ -664,7 +664,6 @@ def catch_up(args, todo: list[RunFolder], states: list[dict[str, Any] | None], d
         trainer, loop_cfg = build_trainer(args, group, device)
         resume(trainer, group, [states[i] for i in behind], low, loop_cfg)
         start_folders(args, trainer, group, loop_cfg, device, low, session)
-        session.runs = len(todo)
         train_batch(trainer, group, loop_cfg, session, until=target)
         for run_ in trainer.runs:
             run_.env.close()
@@ -716,6 +715,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
 
     u = trainer.runs[0].u
     cfg = run_loop_config(args, f.spec)
+    here = {"git_commit": git_commit(), "git_dirty": git_dirty()}  # asked once per run folder
     return {
         "identity": f.ident,
         "task": args.task, "agent": args.agent, "eta": f.spec.eta, "tau": f.spec.tau, "seed": f.spec.seed,
@@ -730,20 +730,20 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
                 "action_space": repr(trainer.runs[0].env.action_space)},
         "device": device, "threads": int(args.threads),
         "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
-        "versions": versions(), "git_commit": git_commit(), "git_dirty": git_dirty(),
+        "versions": versions(), "git_commit": here["git_commit"], "git_dirty": here["git_dirty"],
         "command": sys.argv, "host": platform.node(),
         "wall_columns": list(WALL_COLUMNS), "resumed_from_epoch": resumed,
-        "code_history": code_history(f, resumed),
+        "code_history": code_history(f, resumed, here),
     }
 
 
-def code_history(f: RunFolder, resumed: int) -> list[dict[str, Any]]:
+def code_history(f: RunFolder, resumed: int, here: dict[str, Any]) -> list[dict[str, Any]]:
     """Which code trained which epochs: ``[{"from_epoch": e, "git_commit": c, "git_dirty": d}, ...]``.
 
     A run resumed across sessions may be trained on by several commits; the numbers must
     not change between them, but a reader should be able to see that they did. The entries
     of the folder's earlier description are kept (a description written before this field
-    existed gives its one start), and this start is added when its commit is new."""
+    existed gives its one start), and this start (``here``) is added when its code is new."""
     history: list[dict[str, Any]] = []
     if resumed and f.info_file.exists():
         try:
@@ -753,7 +753,6 @@ def code_history(f: RunFolder, resumed: int) -> list[dict[str, Any]]:
         except (OSError, ValueError, AttributeError, TypeError):
             history = []
     history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
-    here = {"git_commit": git_commit(), "git_dirty": git_dirty()}
     if not history or any(history[-1].get(k) != v for k, v in here.items()):
         history.append({"from_epoch": resumed, **here})
     return history
