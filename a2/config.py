@@ -188,7 +188,8 @@ SCALES: dict[str, Scale] = {
          "chestpush": 6, "chestpickandplace": 6, "blockstack": 6},
         cycles=1, episodes_per_cycle=16, grad_steps_per_episode=8, test_episodes=4,
         default_epochs=6,
-        note="laptop figure grid (~1 h for 255 runs on 2 cores): J=16 kept so eta means the same.",
+        note="a pipeline check of the whole figure grid (93 min for 255 runs on 2 cores; curves stay "
+             "near 0 at this budget): J=16 kept so eta means the same.",
     ),
     "smoke": Scale(
         "smoke", {}, cycles=1, episodes_per_cycle=2, grad_steps_per_episode=2,

@@ -288,6 +288,34 @@ def git_dirty() -> bool | None:
     return bool(out.stdout.strip()) if out.returncode == 0 else None
 
 
+def code_changed_since(commit: str) -> list[str] | None:
+    """Files of ``a2/`` and pyproject.toml in which this checkout (uncommitted changes included)
+    differs from ``commit``; None when git cannot tell (no git, unknown commit)."""
+    try:
+        out = subprocess.run(["git", "diff", "--name-only", commit, "--", ":/a2", ":/pyproject.toml"],
+                             capture_output=True, text=True, timeout=5, cwd=Path(__file__).resolve().parent)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.split() if out.returncode == 0 else None
+
+
+def warn_if_code_changed(f: RunFolder, last: dict[str, Any], resumed: int) -> None:
+    """Say so when a run resumes under code that differs from the code that trained its earlier
+    epochs. Not refused: a commit that only adds results or prose changes no number, and
+    code_history records every start; but a changed ``a2/`` may change the curve mid-run."""
+    commit = last.get("git_commit")
+    changed = code_changed_since(commit) if commit else None
+    if changed == [] and not last.get("git_dirty"):
+        return
+    what = (f"differs in {', '.join(changed)}" if changed else
+            "may differ (the earlier code had uncommitted changes)" if last.get("git_dirty")
+            else "cannot be compared (git does not know that commit)")
+    print(f"a2 train: warning: {f.path} was trained up to epoch {resumed} by commit "
+          f"{str(commit)[:12]}; the code resuming it {what}. Its later epochs come from other code "
+          "(run.json's code_history lists both); resume with the earlier code to keep one code "
+          "base per run.", file=sys.stderr, flush=True)
+
+
 def versions() -> dict[str, str]:
     import importlib.metadata as md
 
@@ -754,6 +782,8 @@ def code_history(f: RunFolder, resumed: int, here: dict[str, Any]) -> list[dict[
             history = []
     history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
     if not history or any(history[-1].get(k) != v for k, v in here.items()):
+        if history and resumed:
+            warn_if_code_changed(f, history[-1], resumed)
         history.append({"from_epoch": resumed, **here})
     return history
 

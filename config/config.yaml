@@ -2,8 +2,8 @@
 # Override any key on the command line, e.g.  snakemake -j2 --config scale=quick
 
 # Training budget: paper (the paper's budgets, docs/method.md section 6; cluster-sized), early (paper
-# budgets per epoch, only the first 2-3 epochs: early learning of the robot tasks), quick (a first look on
-# a laptop), smoke (CI: minutes). Results go to results/<scale>/, figures to figures/<scale>/.
+# budgets per epoch, only the first 2-3 epochs: early learning of the robot tasks), quick (a check of the whole
+# pipeline on a laptop, ~1.5 h on 2 cores; learns nothing yet), smoke (CI: minutes). Results go to results/<scale>/, figures to figures/<scale>/.
 scale: paper
 
 # Training seeds (the paper: five).

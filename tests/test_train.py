@@ -8,6 +8,8 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -420,7 +422,7 @@ def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
 
 
 
-def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch):
+def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch, capsys):
     """A run resumed under newer code says so: run.json lists each commit and its first epoch."""
     import a2.train as train
 
@@ -438,7 +440,10 @@ def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch)
     monkeypatch.setattr(train, "train_batch", real)
     monkeypatch.setattr(train, "git_commit", lambda: "b" * 40)
     monkeypatch.setattr(train, "git_dirty", lambda: False)
+    capsys.readouterr()
     assert main(["train", *flags, "--out", str(out)]) == 0
+    # epoch 1 came from uncommitted code: the resume says its later epochs may be from other code
+    assert "was trained up to epoch 1 by commit aaaaaaaaaaaa; the code resuming it may differ" in capsys.readouterr().err
     info = json.loads((out / "run.json").read_text())
     assert info["code_history"] == [{"from_epoch": 0, "git_commit": "a" * 40, "git_dirty": True},
                                     {"from_epoch": 1, "git_commit": "b" * 40, "git_dirty": False}]
@@ -467,3 +472,36 @@ def test_git_dirty_sees_uncommitted_code(tmp_path, monkeypatch):
     assert train.git_dirty() is False
     (repo / "a2" / "m.py").write_text("x = 2\n")
     assert train.git_dirty() is True
+
+
+def test_resume_warns_only_when_the_code_changed(tmp_path, monkeypatch, capsys):
+    """code_changed_since compares a commit with the checkout's a2/ (uncommitted edits included);
+    a resume warns when that differs, and stays quiet after a commit that changed no code."""
+    import shutil
+
+    import a2.train as train
+
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    repo = tmp_path / "repo"
+    (repo / "a2").mkdir(parents=True)
+    (repo / "a2" / "m.py").write_text("x = 1\n")
+    env = {**os.environ, "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
+           "GIT_COMMITTER_EMAIL": "t@t"}
+    for cmd in (["init", "-q"], ["add", "-A"], ["commit", "-qm", "c"]):
+        subprocess.run(["git", *cmd], cwd=repo, check=True, env=env)
+    first = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True).stdout.strip()
+    monkeypatch.setattr(train, "__file__", str(repo / "a2" / "train.py"))
+    (repo / "README.md").write_text("results\n")  # a later commit of prose only
+    for cmd in (["add", "-A"], ["commit", "-qm", "prose"]):
+        subprocess.run(["git", *cmd], cwd=repo, check=True, env=env)
+    assert train.code_changed_since(first) == []
+    assert train.code_changed_since("f" * 40) is None
+    folder = SimpleNamespace(path=Path("runs/x/seed11"))
+    train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4)
+    assert capsys.readouterr().err == ""
+    (repo / "a2" / "m.py").write_text("x = 2\n")  # uncommitted code change
+    assert train.code_changed_since(first) == ["a2/m.py"]
+    train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4)
+    err = capsys.readouterr().err
+    assert "runs/x/seed11 was trained up to epoch 4" in err and "differs in a2/m.py" in err

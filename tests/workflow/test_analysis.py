@@ -144,6 +144,23 @@ def test_verdict_rules():
     assert claims_mod.claim_verdict(["contradicts", "contradicts", "cannot tell"]) == "contradicts"
 
 
+def test_claims_name_a_check_with_fewer_seeds_than_the_scale():
+    """A partial panel (new variants at 3 seeds beside finished ones at 5) must not pass for
+    a 5-seed verdict: its rows say how many seeds each curve had."""
+    df = pd.DataFrame([dict(panel="p", variant=v, seed=s, final=f, auc=f)
+                       for v, base, n in (("a", 0.8, 3), ("b", 0.2, 5), ("c", 0.1, 5))
+                       for s, f in zip(range(n), base + np.array([0, .01, -.01, .02, -.02])[:n])])
+    checks = [claims_mod.Check("p", "x", "greater", lambda get, a=a: get("p", a, "auc") - get("p", "c", "auc"),
+                               [("p", a), ("p", "c")]) for a in ("a", "b")]
+    claim = claims_mod.Claim("X", "t", "t", checks)
+    claims_mod.evaluate([claim], claims_mod.Data(df, 500, 0), 0.05, 0.1)
+    assert [ch.seeds for ch in checks] == [(3, 5), (5, 5)]
+    md = claims_mod.to_markdown([claim], "paper", 5, dict(final_epochs=5, bootstrap_samples=500, min_effect=0.05,
+                                                          equivalence_margin=0.1))
+    rows = [r for r in md.splitlines() if r.startswith("| p |")]
+    assert rows[0].endswith("| supports | 3-5 seeds per curve |") and rows[1].endswith("| supports |  |")
+
+
 def test_cost_table(tree, spec):
     runs = write_synthetic(tree, "smoke", [11], epochs=4)
     done = [(r.task, r.agent, str(tree / r.progress("smoke"))) for r in runs]

@@ -112,8 +112,9 @@ def _announce():
         msg.append("[a2] core-hour estimate unavailable: config/cost_table.csv has no "
                    f"{SCALE} row for " + ", ".join(f"{t}-{a}" for t, a in lacking) + ".")
     if SCALE == "paper" and runs:
-        msg.append("[a2] paper scale is cluster-sized; for a first look run:  "
-                   "snakemake -j2 --config scale=quick")
+        msg.append("[a2] paper scale is cluster-sized. Committed paper runs redraw without training "
+                   "(README, \"Results so far\"); to check the whole pipeline on a laptop "
+                   "(~1.5 h, no learning yet):  snakemake -j2 --config scale=quick")
     # the stream Snakemake itself uses: stdout for a dry run's job list, stderr for a real run
     print("\n".join(msg), file=sys.stdout if workflow.dryrun else sys.stderr, flush=True)
 

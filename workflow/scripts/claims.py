@@ -49,6 +49,8 @@ class Check:
     ci: tuple[float, float] = (math.nan, math.nan)
     verdict: str = UNCLEAR
     note: str = ""
+    seeds: tuple[int, int] = (0, 0)
+    """Fewest and most seeds among the check's curves (a partial panel may mix 3 and 5)."""
 
 
 @dataclass
@@ -242,13 +244,14 @@ def evaluate(claims: list[Claim], data: Data, min_effect: float, margin: float) 
             if absent:
                 ch.verdict, ch.note = UNCLEAR, "no runs for " + ", ".join(absent)
                 continue
+            counts = [len(data.values(pa, va, "auc")) for pa, va in ch.groups]
+            ch.seeds = (min(counts), max(counts))
             ch.estimate = float(ch.fn(lambda pa, va, m, agg="mean": data.observed(pa, va, m, agg)))
             boot = np.asarray(ch.fn(lambda pa, va, m, agg="mean": data.boot(pa, va, m, agg)), dtype=float)
             lo, hi = np.percentile(boot, [2.5, 97.5])
             ch.ci = (float(lo), float(hi))
             learned = max(max(data.observed(pa, va, "final"), data.observed(pa, va, "auc"))
                           for pa, va in ch.groups)
-            n = min(len(data.values(pa, va, "auc")) for pa, va in ch.groups)
             if learned < min_effect:
                 ch.verdict, ch.note = UNCLEAR, "nothing learned at this scale"
             elif ch.kind == "greater":
@@ -266,7 +269,7 @@ def evaluate(claims: list[Claim], data: Data, min_effect: float, margin: float) 
                     ch.verdict = CONTRADICTS
                 else:
                     ch.verdict, ch.note = UNCLEAR, f"CI straddles the margin {margin:g}"
-            if n < 2 and ch.verdict != UNCLEAR:
+            if ch.seeds[0] < 2 and ch.verdict != UNCLEAR:
                 ch.verdict, ch.note = UNCLEAR, "one seed: no spread to judge by"
         claim.verdict = claim_verdict([ch.verdict for ch in claim.checks])
 
@@ -285,7 +288,7 @@ def claim_verdict(verdicts: list[str]) -> str:
 
 def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str:
     out = [f"# Claims of the paper, checked at the `{scale}` scale", "",
-           f"Seeds per curve: {n_seeds}. Metrics per seed: *final* = mean test success over the last "
+           f"Seeds per curve: {n_seeds}; a check computed from fewer says so in its note. Metrics per seed: *final* = mean test success over the last "
            f"{cfg['final_epochs']} epochs; *AUC* = normalised area under the success curve (0-1). "
            f"95 % CIs: percentile bootstrap over seeds ({cfg['bootstrap_samples']} resamples).", "",
            "Verdict rules. A directional check supports the claim when its whole CI is above 0 and "
@@ -314,8 +317,17 @@ def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str
         for ch in c.checks:
             est = "-" if math.isnan(ch.estimate) else f"{ch.estimate:+.3f}"
             ci = "-" if math.isnan(ch.ci[0]) else f"[{ch.ci[0]:+.3f}, {ch.ci[1]:+.3f}]"
-            out.append(f"| {ch.scope} | {ch.statistic} | {est} | {ci} | {ch.verdict} | {ch.note} |")
+            note = "; ".join(x for x in (ch.note, _seed_note(ch.seeds, n_seeds)) if x)
+            out.append(f"| {ch.scope} | {ch.statistic} | {est} | {ci} | {ch.verdict} | {note} |")
     return "\n".join(out) + "\n"
+
+
+def _seed_note(seeds: tuple[int, int], n_seeds: int) -> str:
+    """'3 seeds per curve' or '3-5 seeds per curve' when a check had fewer than the scale's seeds."""
+    lo, hi = seeds
+    if lo == 0 or (lo == hi == n_seeds):
+        return ""
+    return f"{lo} seeds per curve" if lo == hi else f"{lo}-{hi} seeds per curve"
 
 
 def to_latex(claims: list[Claim]) -> str:
