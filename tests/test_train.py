@@ -450,8 +450,10 @@ def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch,
     assert info["git_commit"] == "b" * 40 and info["resumed_from_epoch"] == 1
 
 
-def test_git_dirty_sees_uncommitted_code(tmp_path, monkeypatch):
-    """git_dirty is True exactly when the checkout's a2/ differs from its commit."""
+def git_checkout(tmp_path, monkeypatch):
+    """A git repository holding a2/m.py and README.md, with a2.train imported as if from its a2/;
+    returns (repo, commit, first): ``commit(message)`` commits the working tree and gives the new
+    hash, ``first`` is the hash of the initial commit."""
     import shutil
 
     import a2.train as train
@@ -464,9 +466,24 @@ def test_git_dirty_sees_uncommitted_code(tmp_path, monkeypatch):
     (repo / "README.md").write_text("text\n")
     env = {**os.environ, "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
            "GIT_COMMITTER_EMAIL": "t@t"}
-    for cmd in (["init", "-q"], ["add", "-A"], ["commit", "-qm", "c"]):
-        subprocess.run(["git", *cmd], cwd=repo, check=True, env=env)
+    subprocess.run(["git", "init", "-q"], cwd=repo, check=True, env=env)
+
+    def commit(message: str) -> str:
+        for cmd in (["add", "-A"], ["commit", "-qm", message]):
+            subprocess.run(["git", *cmd], cwd=repo, check=True, env=env)
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True,
+                              check=True).stdout.strip()
+
+    first = commit("c")
     monkeypatch.setattr(train, "__file__", str(repo / "a2" / "train.py"))  # as if installed there
+    return repo, commit, first
+
+
+def test_git_dirty_sees_uncommitted_code(tmp_path, monkeypatch):
+    """git_dirty is True exactly when the checkout's a2/ differs from its commit."""
+    import a2.train as train
+
+    repo, _, _ = git_checkout(tmp_path, monkeypatch)
     assert train.git_dirty() is False
     (repo / "README.md").write_text("other text\n")  # prose is not code
     assert train.git_dirty() is False
@@ -477,24 +494,11 @@ def test_git_dirty_sees_uncommitted_code(tmp_path, monkeypatch):
 def test_resume_warns_only_when_the_code_changed(tmp_path, monkeypatch, capsys):
     """code_changed_since compares a commit with the checkout's a2/ (uncommitted edits included);
     a resume warns when that differs, and stays quiet after a commit that changed no code."""
-    import shutil
-
     import a2.train as train
 
-    if shutil.which("git") is None:
-        pytest.skip("git is not installed")
-    repo = tmp_path / "repo"
-    (repo / "a2").mkdir(parents=True)
-    (repo / "a2" / "m.py").write_text("x = 1\n")
-    env = {**os.environ, "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
-           "GIT_COMMITTER_EMAIL": "t@t"}
-    for cmd in (["init", "-q"], ["add", "-A"], ["commit", "-qm", "c"]):
-        subprocess.run(["git", *cmd], cwd=repo, check=True, env=env)
-    first = subprocess.run(["git", "rev-parse", "HEAD"], cwd=repo, capture_output=True, text=True).stdout.strip()
-    monkeypatch.setattr(train, "__file__", str(repo / "a2" / "train.py"))
+    repo, commit, first = git_checkout(tmp_path, monkeypatch)
     (repo / "README.md").write_text("results\n")  # a later commit of prose only
-    for cmd in (["add", "-A"], ["commit", "-qm", "prose"]):
-        subprocess.run(["git", *cmd], cwd=repo, check=True, env=env)
+    commit("prose")
     assert train.code_changed_since(first) == []
     assert train.code_changed_since("f" * 40) is None
     folder = SimpleNamespace(path=Path("runs/x/seed11"))
