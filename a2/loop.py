@@ -119,13 +119,33 @@ class _Episode:
         return EpisodeResult(success, self.steps, self.j)
 
 
+def flush_denormals() -> None:
+    """Make this thread's CPU arithmetic treat subnormal floats as zero (torch and numpy alike).
+
+    Units whose ReLU is dead get exact-zero gradients, so their Adam moments decay
+    geometrically through the subnormal range (below 1.2e-38), where x86 arithmetic is
+    many times slower; after a few paper epochs nearly half of a grid DQN's moments sit
+    there and a run-epoch costs about twice the first one. Flushing them changes no
+    weight: an update of lr * m / (sqrt(v) + 1e-8) with a subnormal m is below the
+    rounding of any weight (measured: one GridDoorKey25 epoch resumed from such a state
+    gives bit-identical weights, normalisers and losses with and without it; only the
+    subnormal moments themselves become 0). Process-wide for the calling thread; torch's
+    extra intra-op threads (``--threads`` > 1) are not switched."""
+    import torch
+
+    torch.set_flush_denormal(True)
+
+
 class Trainer:
-    """R runs of one task and one agent trained in lockstep (R = 1: a solo run)."""
+    """R runs of one task and one agent trained in lockstep (R = 1: a solo run).
+
+    Building one switches denormal flushing on for the calling thread (``flush_denormals``)."""
 
     def __init__(self, envs: Sequence, agent_name: str, agent_cfg, loop_cfg: LoopConfig,
                  runs: Sequence[RunSpec], device: str = "cpu") -> None:
         if len(envs) != len(runs) or not runs:
             raise ValueError("a batch needs one env per run and at least one run")
+        flush_denormals()
         self.cfg = loop_cfg
         sp = envs[0].unwrapped.observation_space
         obs_dim = int(np.prod(sp["observation"].shape))

@@ -141,3 +141,14 @@ def test_a_run_saved_from_one_batch_resumes_exactly_in_another(agent):
 def test_a_batch_needs_one_env_per_run():
     with pytest.raises(ValueError, match="one env per run"):
         Trainer([PointGridEnv()], "dqn", agent_config("dqn"), BUDGET, BATCH[:2])
+
+
+def test_a_trainer_flushes_subnormal_floats():
+    """Dead ReLU units leave Adam moments in the subnormal range, where CPU arithmetic is many
+    times slower; building a Trainer must switch flushing on (torch and numpy on this thread)."""
+    torch.set_flush_denormal(False)
+    tiny = np.float32(1e-39)  # subnormal in float32
+    assert float(torch.tensor([tiny]) * 1.0) > 0 and float((np.array([tiny]) * np.float32(1.0))[0]) > 0
+    make()
+    assert float(torch.tensor([tiny]) * 1.0) == 0.0
+    assert float((np.array([tiny]) * np.float32(1.0))[0]) == 0.0
