@@ -31,6 +31,7 @@ def test_bench_cost_writes_the_cost_table(tmp_path):
     ("bench_batched.py", ["--sizes", "2", "--cycles", "1", "--warmup", "0", "--agents", "dqn"]),
     ("bench_griddoorkey.py", ["--sizes", "15", "--steps", "200", "--episodes", "2", "--resets", "5"]),
     ("bench_robot.py", ["--episodes", "1", "--steps", "20", "--tasks", "chestpush"]),
+    ("bench_denormal.py", ["--runs", "2", "--steps", "3", "--reps", "1"]),
 ])
 def test_benchmark_runs_at_a_tiny_size(script, args, tmp_path):
     assert run(script, *args, cwd=tmp_path).strip()
