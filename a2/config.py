@@ -189,7 +189,7 @@ SCALES: dict[str, Scale] = {
         cycles=1, episodes_per_cycle=16, grad_steps_per_episode=8, test_episodes=4,
         default_epochs=6,
         note="a pipeline check of the whole figure grid (93 min for 255 runs on 2 cores; curves stay "
-             "near 0 at this budget): J=16 kept so eta means the same.",
+             "at 0 at this budget): J=16 kept so eta means the same.",
     ),
     "smoke": Scale(
         "smoke", {}, cycles=1, episodes_per_cycle=2, grad_steps_per_episode=2,

@@ -119,21 +119,25 @@ class _Episode:
         return EpisodeResult(success, self.steps, self.j)
 
 
-def flush_denormals() -> None:
-    """Make this thread's CPU arithmetic treat subnormal floats as zero (torch and numpy alike).
+def flush_denormals() -> bool:
+    """Make this thread's CPU arithmetic treat subnormal floats as zero; False where the CPU
+    cannot (then nothing changes). CPU only: CUDA kernels are not affected.
 
     Units whose ReLU is dead get exact-zero gradients, so their Adam moments decay
     geometrically through the subnormal range (below 1.2e-38), where x86 arithmetic is
-    many times slower; after a few paper epochs nearly half of a grid DQN's moments sit
-    there and a run-epoch costs about twice the first one. Flushing them changes no
-    weight: an update of lr * m / (sqrt(v) + 1e-8) with a subnormal m is below the
-    rounding of any weight (measured: one GridDoorKey25 epoch resumed from such a state
-    gives bit-identical weights, normalisers and losses with and without it; only the
-    subnormal moments themselves become 0). Process-wide for the calling thread; torch's
-    extra intra-op threads (``--threads`` > 1) are not switched."""
+    many times slower; after 10 paper epochs 45 % of a GridDoorKey25 DQN's moments sat
+    there and a batch's epoch cost twice its first. Flushing them leaves the weights alone:
+    an update of lr * m / (sqrt(v) + 1e-8) with a subnormal m is below the rounding of any
+    weight not itself within ~1e-27 of zero (measured: one GridDoorKey25 epoch resumed from
+    such a state gives bit-identical weights, normalisers and losses with and without it;
+    only the subnormal moments become 0). The switch is the thread's floating-point mode,
+    so it also holds for numpy and the physics engine on this thread, and for the rest of
+    the process; torch has no way to read it back, so it is not undone. Training runs on
+    this thread with ``--threads 1`` (the default); whether torch's extra intra-op threads
+    inherit the mode was not checked."""
     import torch
 
-    torch.set_flush_denormal(True)
+    return bool(torch.set_flush_denormal(True))
 
 
 class Trainer:

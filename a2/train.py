@@ -268,48 +268,69 @@ def identity(args: argparse.Namespace, spec) -> dict[str, Any]:
     }
 
 
-def git_commit() -> str | None:
+CODE_PATHS = (":/a2", ":/pyproject.toml")
+"""What counts as the code of a run: the package and its dependency pins."""
+
+
+def _git(*args: str) -> str | None:
+    """Standard output of ``git args`` in this checkout; None without git or when it fails."""
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+        out = subprocess.run(["git", *args], capture_output=True, text=True, timeout=5,
                              cwd=Path(__file__).resolve().parent)
-        return out.stdout.strip() or None if out.returncode == 0 else None
     except (OSError, subprocess.SubprocessError):
         return None
+    return out.stdout if out.returncode == 0 else None
+
+
+def git_commit() -> str | None:
+    out = _git("rev-parse", "HEAD")
+    return (out.strip() or None) if out is not None else None
 
 
 def git_dirty() -> bool | None:
     """Whether the code that trains (``a2/`` of this checkout) differs from its commit: a run
     trained from uncommitted code must not pass for one of ``git_commit``. None without git."""
-    try:
-        out = subprocess.run(["git", "status", "--porcelain", "--", ":/a2", ":/pyproject.toml"],
-                             capture_output=True, text=True, timeout=5, cwd=Path(__file__).resolve().parent)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return bool(out.stdout.strip()) if out.returncode == 0 else None
+    out = _git("status", "--porcelain", "--", *CODE_PATHS)
+    return None if out is None else bool(out.strip())
 
 
-def code_changed_since(commit: str) -> list[str] | None:
-    """Files of ``a2/`` and pyproject.toml in which this checkout (uncommitted changes included)
-    differs from ``commit``; None when git cannot tell (no git, unknown commit)."""
-    try:
-        out = subprocess.run(["git", "diff", "--name-only", commit, "--", ":/a2", ":/pyproject.toml"],
-                             capture_output=True, text=True, timeout=5, cwd=Path(__file__).resolve().parent)
-    except (OSError, subprocess.SubprocessError):
+def code_changed_since(commit: Any) -> list[str] | None:
+    """Files of the code (CODE_PATHS) in which this checkout, uncommitted and untracked files
+    included, differs from ``commit``; None when git cannot tell (no git, a value that is no
+    commit hash, a commit this clone does not hold)."""
+    if not isinstance(commit, str) or not all(c in "0123456789abcdef" for c in commit) or len(commit) < 7:
         return None
-    return out.stdout.split() if out.returncode == 0 else None
+    changed = _git("diff", "--name-only", commit, "--", *CODE_PATHS)
+    new = _git("ls-files", "--others", "--exclude-standard", "--full-name", "--", *CODE_PATHS)
+    return None if changed is None or new is None else sorted(set(changed.split()) | set(new.split()))
+
+
+_warned: dict[tuple, Path] = {}
+"""Code changes already reported by this process, with the first run folder named."""
 
 
 def warn_if_code_changed(f: RunFolder, last: dict[str, Any], resumed: int) -> None:
     """Say so when a run resumes under code that differs from the code that trained its earlier
     epochs. Not refused: a commit that only adds results or prose changes no number, and
-    code_history records every start; but a changed ``a2/`` may change the curve mid-run."""
+    code_history records every start; but a changed ``a2/`` may change the curve mid-run.
+    The runs of a batch usually share their history: the message is given in full once."""
     commit = last.get("git_commit")
-    changed = code_changed_since(commit) if commit else None
+    changed = code_changed_since(commit)
     if changed == [] and not last.get("git_dirty"):
         return
-    what = (f"differs in {', '.join(changed)}" if changed else
-            "may differ (the earlier code had uncommitted changes)" if last.get("git_dirty")
-            else "cannot be compared (git does not know that commit)")
+    key = (str(commit), bool(last.get("git_dirty")), tuple(changed or ()))
+    if key in _warned:
+        print(f"a2 train: warning: {f.path} too (same code change as {_warned[key]})", file=sys.stderr, flush=True)
+        return
+    _warned[key] = f.path
+    if changed:
+        what = f"differs in {', '.join(changed)}"
+    elif last.get("git_dirty"):
+        what = "may differ (that code had uncommitted changes)"
+    elif not isinstance(commit, str):
+        what = "cannot be compared (no commit was recorded for it)"
+    else:
+        what = "cannot be compared (git is missing here or this clone does not hold that commit)"
     print(f"a2 train: warning: {f.path} was trained up to epoch {resumed} by commit "
           f"{str(commit)[:12]}; the code resuming it {what}. Its later epochs come from other code "
           "(run.json's code_history lists both); resume with the earlier code to keep one code "
@@ -782,7 +803,7 @@ def code_history(f: RunFolder, resumed: int, here: dict[str, Any]) -> list[dict[
             history = []
     history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
     if not history or any(history[-1].get(k) != v for k, v in here.items()):
-        if history and resumed:
+        if history:
             warn_if_code_changed(f, history[-1], resumed)
         history.append({"from_epoch": resumed, **here})
     return history

@@ -146,7 +146,8 @@ def test_a_batch_needs_one_env_per_run():
 def test_a_trainer_flushes_subnormal_floats():
     """Dead ReLU units leave Adam moments in the subnormal range, where CPU arithmetic is many
     times slower; building a Trainer must switch flushing on (torch and numpy on this thread)."""
-    torch.set_flush_denormal(False)
+    if not torch.set_flush_denormal(False):  # False: this CPU has no flush mode to switch
+        pytest.skip("this CPU cannot flush subnormal floats")
     tiny = np.float32(1e-39)  # subnormal in float32
     assert float(torch.tensor([tiny]) * 1.0) > 0 and float((np.array([tiny]) * np.float32(1.0))[0]) > 0
     make()

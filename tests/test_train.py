@@ -440,10 +440,12 @@ def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch,
     monkeypatch.setattr(train, "train_batch", real)
     monkeypatch.setattr(train, "git_commit", lambda: "b" * 40)
     monkeypatch.setattr(train, "git_dirty", lambda: False)
+    monkeypatch.setattr(train, "_warned", {})
     capsys.readouterr()
     assert main(["train", *flags, "--out", str(out)]) == 0
     # epoch 1 came from uncommitted code: the resume says its later epochs may be from other code
-    assert "was trained up to epoch 1 by commit aaaaaaaaaaaa; the code resuming it may differ" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "was trained up to epoch 1 by commit aaaaaaaaaaaa; the code resuming it may differ" in err
     info = json.loads((out / "run.json").read_text())
     assert info["code_history"] == [{"from_epoch": 0, "git_commit": "a" * 40, "git_dirty": True},
                                     {"from_epoch": 1, "git_commit": "b" * 40, "git_dirty": False}]
@@ -505,7 +507,13 @@ def test_resume_warns_only_when_the_code_changed(tmp_path, monkeypatch, capsys):
     train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4)
     assert capsys.readouterr().err == ""
     (repo / "a2" / "m.py").write_text("x = 2\n")  # uncommitted code change
-    assert train.code_changed_since(first) == ["a2/m.py"]
+    (repo / "a2" / "new.py").write_text("y = 1\n")  # and a module git does not track yet
+    assert train.code_changed_since(first) == ["a2/m.py", "a2/new.py"]
+    assert train.code_changed_since("--output=x") is None and train.code_changed_since(None) is None
+    monkeypatch.setattr(train, "_warned", {})
     train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4)
-    err = capsys.readouterr().err
-    assert "runs/x/seed11 was trained up to epoch 4" in err and "differs in a2/m.py" in err
+    train.warn_if_code_changed(SimpleNamespace(path=Path("runs/x/seed22")), {"git_commit": first}, 4)
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and "runs/x/seed11 was trained up to epoch 4" in err[0]
+    assert "differs in a2/m.py, a2/new.py" in err[0]
+    assert err[1] == "a2 train: warning: runs/x/seed22 too (same code change as runs/x/seed11)"

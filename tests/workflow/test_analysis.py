@@ -120,7 +120,7 @@ def test_stats_and_claims_end_to_end(tree, spec):
     assert "so its grid 'vanilla' ran our AD setting" in c1
     assert "Caveat" not in text[text.index("## C5:"):text.index("## C6:")]
     assert "<table>" in claims_mod.markdown_to_html(text, "t")
-    assert claims_mod.to_latex(cl).count("\\\\") == 11  # header + ten claims
+    assert claims_mod.to_latex(cl, 5).count("\\\\") == 11  # header + ten claims
 
 
 def test_verdict_rules():
@@ -159,6 +159,9 @@ def test_claims_name_a_check_with_fewer_seeds_than_the_scale():
                                                           equivalence_margin=0.1))
     rows = [r for r in md.splitlines() if r.startswith("| p |")]
     assert rows[0].endswith("| supports | 3-5 seeds per curve |") and rows[1].endswith("| supports |  |")
+    assert "| X | t | **supports*** | 2 / 0 / 0 |" in md  # the summary marks it too, and the sheet
+    assert "X & t & supports* & 2/0/0" in claims_mod.to_latex([claim], 5)
+    assert "supports &" in claims_mod.to_latex([claim], 3)  # at a 3-seed scale nothing is partial
 
 
 def test_cost_table(tree, spec):

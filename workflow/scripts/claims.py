@@ -288,8 +288,9 @@ def claim_verdict(verdicts: list[str]) -> str:
 
 def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str:
     out = [f"# Claims of the paper, checked at the `{scale}` scale", "",
-           f"Seeds per curve: {n_seeds}; a check computed from fewer says so in its note. Metrics per seed: *final* = mean test success over the last "
-           f"{cfg['final_epochs']} epochs; *AUC* = normalised area under the success curve (0-1). "
+           f"Seeds per curve: {n_seeds}; a check computed from fewer says so in its note, and a claim "
+           "with such checks is marked * in the summary. Metrics per seed: *final* = mean test success "
+           f"over the last {cfg['final_epochs']} epochs; *AUC* = normalised area under the success curve (0-1). "
            f"95 % CIs: percentile bootstrap over seeds ({cfg['bootstrap_samples']} resamples).", "",
            "Verdict rules. A directional check supports the claim when its whole CI is above 0 and "
            f"the estimate is at least {cfg['min_effect']:g}, contradicts it when the whole CI is below 0 "
@@ -304,8 +305,8 @@ def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str
            "|---|---|---|---|"]
     for c in claims:
         v = [ch.verdict for ch in c.checks]
-        out.append(f"| {c.id} | {c.text} | **{c.verdict}** | {v.count(SUPPORTS)} / {v.count(CONTRADICTS)} / "
-                   f"{v.count(UNCLEAR)} |")
+        out.append(f"| {c.id} | {c.text} | **{c.verdict}**{_fewer(c, n_seeds)} | {v.count(SUPPORTS)} / "
+                   f"{v.count(CONTRADICTS)} / {v.count(UNCLEAR)} |")
     for c in claims:
         out += ["", f"## {c.id}: {c.text}", "", f"Tested by: {c.test}. Verdict: **{c.verdict}**.", ""]
         if c.caveat:
@@ -323,15 +324,22 @@ def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str
 
 
 def _seed_note(seeds: tuple[int, int], n_seeds: int) -> str:
-    """'3 seeds per curve' or '3-5 seeds per curve' when a check had fewer than the scale's seeds."""
+    """'3 seeds per curve' or '3-5 seeds per curve' when a check had fewer than the scale's seeds
+    (one seed has its own note: no spread to judge by)."""
     lo, hi = seeds
-    if lo == 0 or (lo == hi == n_seeds):
+    if lo <= 1 or lo >= n_seeds:
         return ""
     return f"{lo} seeds per curve" if lo == hi else f"{lo}-{hi} seeds per curve"
 
 
-def to_latex(claims: list[Claim]) -> str:
-    """The claims summary as a complete LaTeX tabular for the results sheet."""
+def _fewer(c: Claim, n_seeds: int) -> str:
+    """'*' when some check of the claim had fewer seeds than the scale's."""
+    return "*" if any(0 < ch.seeds[0] < n_seeds for ch in c.checks) else ""
+
+
+def to_latex(claims: list[Claim], n_seeds: int) -> str:
+    """The claims summary as a complete LaTeX tabular for the results sheet (a verdict marked *
+    rests partly on fewer seeds than the scale's)."""
     def tex(s):
         for a, b in [("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#")]:
             s = s.replace(a, b)
@@ -340,7 +348,8 @@ def to_latex(claims: list[Claim]) -> str:
     rows = []
     for c in claims:
         v = [ch.verdict for ch in c.checks]
-        rows.append(f"{c.id} & {tex(c.text)} & {c.verdict} & {v.count(SUPPORTS)}/{v.count(CONTRADICTS)}/"
+        rows.append(f"{c.id} & {tex(c.text)} & {c.verdict}{_fewer(c, n_seeds)} & {v.count(SUPPORTS)}/"
+                    f"{v.count(CONTRADICTS)}/"
                     f"{v.count(UNCLEAR)} \\\\")
     head = ("\\begin{tabular}{l>{\\raggedright\\arraybackslash}p{0.58\\textwidth}ll}\n\\toprule\n"
             "claim & statement (our wording) & verdict & checks s/c/?\\\\\n\\midrule\n")
@@ -395,7 +404,7 @@ def _main(smk) -> None:
     evaluate(claims, data, float(cfg["min_effect"]), float(cfg["equivalence_margin"]))
     md = to_markdown(claims, smk.wildcards.scale, int(smk.params.n_seeds), cfg)
     Path(smk.output.md).write_text(md)
-    Path(smk.output.tex).write_text(to_latex(claims))
+    Path(smk.output.tex).write_text(to_latex(claims, int(smk.params.n_seeds)))
     Path(smk.output.html).write_text(markdown_to_html(md, f"A2 claims ({smk.wildcards.scale})"))
     for c in claims:
         print(f"{c.id}: {c.verdict}", file=log)
