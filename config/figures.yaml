@@ -69,6 +69,6 @@ figures:
     legend: name
     panels:
       a: {task: chestpush,         agent: ddpg, study: subgoals, variants: [vanilla, adae]}
-      b: {task: chestpush,         agent: sac,  study: subgoals, variants: [adae]}
-      c: {task: chestpickandplace, agent: ddpg, study: subgoals, variants: [adae]}
-      d: {task: blockstack,        agent: ddpg, study: subgoals, variants: [adae]}
+      b: {task: chestpush,         agent: sac,  study: subgoals, variants: [vanilla, adae]}
+      c: {task: chestpickandplace, agent: ddpg, study: subgoals, variants: [vanilla, adae]}
+      d: {task: blockstack,        agent: ddpg, study: subgoals, variants: [vanilla, adae]}
