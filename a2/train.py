@@ -320,7 +320,8 @@ def warn_if_code_changed(f: RunFolder, last: dict[str, Any], resumed: int) -> No
         return
     key = (str(commit), bool(last.get("git_dirty")), tuple(changed or ()))
     if key in _warned:
-        print(f"a2 train: warning: {f.path} too (same code change as {_warned[key]})", file=sys.stderr, flush=True)
+        print(f"a2 train: warning: {f.path} too (same code change as {_warned[key]})", file=sys.stderr,
+              flush=True)
         return
     _warned[key] = f.path
     if changed:

@@ -162,6 +162,7 @@ def test_claims_name_a_check_with_fewer_seeds_than_the_scale():
     assert "| X | t | **supports*** | 2 / 0 / 0 |" in md  # the summary marks it too, and the sheet
     assert "X & t & supports* & 2/0/0" in claims_mod.to_latex([claim], 5)
     assert "supports &" in claims_mod.to_latex([claim], 3)  # at a 3-seed scale nothing is partial
+    assert claims_mod._seed_note((1, 1), 5) == "1 seed per curve" and claims_mod._seed_note((5, 5), 5) == ""
 
 
 def test_cost_table(tree, spec):

@@ -290,7 +290,8 @@ def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str
     out = [f"# Claims of the paper, checked at the `{scale}` scale", "",
            f"Seeds per curve: {n_seeds}; a check computed from fewer says so in its note, and a claim "
            "with such checks is marked * in the summary. Metrics per seed: *final* = mean test success "
-           f"over the last {cfg['final_epochs']} epochs; *AUC* = normalised area under the success curve (0-1). "
+           f"over the last {cfg['final_epochs']} epochs; *AUC* = normalised area under the success curve "
+           "(0-1). "
            f"95 % CIs: percentile bootstrap over seeds ({cfg['bootstrap_samples']} resamples).", "",
            "Verdict rules. A directional check supports the claim when its whole CI is above 0 and "
            f"the estimate is at least {cfg['min_effect']:g}, contradicts it when the whole CI is below 0 "
@@ -324,17 +325,17 @@ def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str
 
 
 def _seed_note(seeds: tuple[int, int], n_seeds: int) -> str:
-    """'3 seeds per curve' or '3-5 seeds per curve' when a check had fewer than the scale's seeds
-    (one seed has its own note: no spread to judge by)."""
+    """'3 seeds per curve' or '3-5 seeds per curve' when a check had fewer than the scale's seeds."""
     lo, hi = seeds
-    if lo <= 1 or lo >= n_seeds:
+    if not 0 < lo < n_seeds:
         return ""
-    return f"{lo} seeds per curve" if lo == hi else f"{lo}-{hi} seeds per curve"
+    count = f"{lo}" if lo == hi else f"{lo}-{hi}"
+    return f"{count} seed{'' if count == '1' else 's'} per curve"
 
 
 def _fewer(c: Claim, n_seeds: int) -> str:
-    """'*' when some check of the claim had fewer seeds than the scale's."""
-    return "*" if any(0 < ch.seeds[0] < n_seeds for ch in c.checks) else ""
+    """'*' when some check of the claim had fewer seeds than the scale's (the checks that say so)."""
+    return "*" if any(_seed_note(ch.seeds, n_seeds) for ch in c.checks) else ""
 
 
 def to_latex(claims: list[Claim], n_seeds: int) -> str:
