@@ -29,6 +29,7 @@ of it is in ``run_state`` so that a resumed run continues bit for bit.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, replace
 from typing import Any, Callable, Sequence
 
@@ -132,24 +133,46 @@ def flush_denormals() -> bool:
     such a state gives bit-identical weights, normalisers and losses with and without it;
     only the subnormal moments become 0). The switch is the thread's floating-point mode,
     so it also holds for numpy and the physics engine on this thread, and for the rest of
-    the process; torch has no way to read it back, so it is not undone. Training runs on
-    this thread with ``--threads 1`` (the default); whether torch's extra intra-op threads
-    inherit the mode was not checked."""
+    the process; torch has no way to read it back, so it is not undone.
+
+    Torch's intra-op worker threads (``--threads`` > 1) copy the mode of the thread that
+    starts them, at the first parallel operation, and never see a later switch (measured on
+    torch 2.13 with OpenMP): switch before any tensor work, as ``a2 train`` does, and check
+    with ``intra_op_threads_flush``."""
     import torch
 
     return bool(torch.set_flush_denormal(True))
 
 
+def intra_op_threads_flush() -> bool:
+    """Whether every torch intra-op thread of this process flushes subnormal floats to zero.
+
+    Torch cannot read the mode back, so this looks at its effect: a product of subnormals
+    long enough that each thread computes a part of it (a chunk is at least 32768 elements)
+    comes out all zero only if every thread flushes. Inputs and zeros are made and counted
+    as bits: a flushing thread would turn a subnormal literal into 0 and count one as 0."""
+    import torch
+
+    n = 4 * 32768 * max(1, torch.get_num_threads())
+    tiny = torch.full((n,), 1000, dtype=torch.int32).view(torch.float32)  # 1.4e-42, subnormal
+    return bool((tiny * 4.0).view(torch.int32).count_nonzero() == 0)
+
+
 class Trainer:
     """R runs of one task and one agent trained in lockstep (R = 1: a solo run).
 
-    Building one switches denormal flushing on for the calling thread (``flush_denormals``)."""
+    Building one switches denormal flushing on for the calling thread (``flush_denormals``) and
+    warns when torch's other threads were started before that and do not flush."""
 
     def __init__(self, envs: Sequence, agent_name: str, agent_cfg, loop_cfg: LoopConfig,
                  runs: Sequence[RunSpec], device: str = "cpu") -> None:
         if len(envs) != len(runs) or not runs:
             raise ValueError("a batch needs one env per run and at least one run")
-        flush_denormals()
+        if flush_denormals() and not intra_op_threads_flush():
+            warnings.warn("torch's intra-op threads do not flush subnormal floats to zero (they were started "
+                          "before flushing was switched on), so training may slow down as units die: call "
+                          "a2.loop.flush_denormals() before any torch work, or use one thread", RuntimeWarning,
+                          stacklevel=2)
         self.cfg = loop_cfg
         sp = envs[0].unwrapped.observation_space
         obs_dim = int(np.prod(sp["observation"].shape))

@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import io
 import json
 import math
@@ -294,6 +295,18 @@ def git_dirty() -> bool | None:
     return None if out is None else bool(out.strip())
 
 
+def code_digest() -> str:
+    """SHA-256 (first 16 hex digits) of the code as it is on disk: every ``*.py`` of the package
+    and the ``pyproject.toml`` beside it, by path and content. Two states of uncommitted code at
+    the same commit share ``git_commit`` and ``git_dirty`` but not this; it needs no git."""
+    root = Path(__file__).resolve().parent
+    files = sorted(root.rglob("*.py")) + [p for p in [root.parent / "pyproject.toml"] if p.is_file()]
+    h = hashlib.sha256()
+    for p in files:
+        h.update(p.relative_to(root.parent).as_posix().encode() + b"\0" + p.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
 def code_changed_since(commit: Any) -> list[str] | None:
     """Files of the code (CODE_PATHS) in which this checkout, uncommitted and untracked files
     included, differs from ``commit``; None when git cannot tell (no git, a value that is no
@@ -309,33 +322,44 @@ _warned: dict[tuple, Path] = {}
 """Code changes already reported by this process, with the first run folder named."""
 
 
-def warn_if_code_changed(f: RunFolder, last: dict[str, Any], resumed: int) -> None:
+def warn_if_code_changed(f: RunFolder, last: dict[str, Any], resumed: int, digest: str | None) -> None:
     """Say so when a run resumes under code that differs from the code that trained its earlier
-    epochs. Not refused: a commit that only adds results or prose changes no number, and
-    code_history records every start; but a changed ``a2/`` may change the curve mid-run.
-    The runs of a batch usually share their history: the message is given in full once."""
-    commit = last.get("git_commit")
-    changed = code_changed_since(commit)
-    if changed == [] and not last.get("git_dirty"):
+    epochs (``last``, an entry of code_history; ``digest``: code_digest of this code). Not
+    refused: a commit that only adds results or prose changes no number, and code_history
+    records every start; but a changed ``a2/`` may change the curve mid-run. A digest recorded
+    for the earlier code decides (same digest, same code, whatever the commits); entries from
+    before digests were recorded are compared by git. The runs of a batch usually share their
+    history: the message is given in full once."""
+    commit, dirty, old = last.get("git_commit"), bool(last.get("git_dirty")), last.get("code_digest")
+    if old is not None and old == digest:
         return
-    key = (str(commit), bool(last.get("git_dirty")), tuple(changed or ()))
+    changed = code_changed_since(commit)
+    if old is None and changed == [] and not dirty:
+        return
+    key = (str(commit), dirty, str(old), tuple(changed or ()))
     if key in _warned:
         print(f"a2 train: warning: {f.path} too (same code change as {_warned[key]})", file=sys.stderr,
               flush=True)
         return
     _warned[key] = f.path
-    if changed:
-        what = f"differs in {', '.join(changed)}"
-    elif last.get("git_dirty"):
-        what = "may differ (that code had uncommitted changes)"
-    elif not isinstance(commit, str):
-        what = "cannot be compared (no commit was recorded for it)"
-    else:
-        what = "cannot be compared (git is missing here or this clone does not hold that commit)"
     print(f"a2 train: warning: {f.path} was trained up to epoch {resumed} by commit "
-          f"{str(commit)[:12]}; the code resuming it {what}. Its later epochs come from other code "
-          "(run.json's code_history lists both); resume with the earlier code to keep one code "
-          "base per run.", file=sys.stderr, flush=True)
+          f"{str(commit)[:12]}; the code resuming it {_how_code_differs(commit, dirty, old, changed)}. "
+          "Its later epochs come from other code (run.json's code_history lists both); resume with "
+          "the earlier code to keep one code base per run.", file=sys.stderr, flush=True)
+
+
+def _how_code_differs(commit: Any, dirty: bool, old: str | None, changed: list[str] | None) -> str:
+    """The clause of warn_if_code_changed's message that says what is known of the change."""
+    if changed:
+        return f"differs in {', '.join(changed)}"
+    if old is not None:
+        had = ", and that code had uncommitted changes" if dirty else ""
+        return f"differs (its code digest {old} is not this code's{had})"
+    if dirty:
+        return "may differ (that code had uncommitted changes)"
+    if not isinstance(commit, str):
+        return "cannot be compared (no commit was recorded for it)"
+    return "cannot be compared (git is missing here or this clone does not hold that commit)"
 
 
 def versions() -> dict[str, str]:
@@ -662,14 +686,16 @@ def plan(args: argparse.Namespace, session: Session) -> list[RunFolder]:
 
 
 def _run(args: argparse.Namespace, session: Session) -> int:
+    import torch
+
+    from a2.loop import flush_denormals
+
+    flush_denormals()  # before any tensor work: torch's worker threads copy the mode when they start
     todo = plan(args, session)
     if not todo:
         return 0
-    states = load_states(todo, args.restart)
-
-    import torch
-
     torch.set_num_threads(int(args.threads))
+    states = load_states(todo, args.restart)
     device = resolve_device(args.device)
     session.runs = len(todo)
     catch_up(args, todo, states, device, session)
@@ -765,7 +791,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
 
     u = trainer.runs[0].u
     cfg = run_loop_config(args, f.spec)
-    here = {"git_commit": git_commit(), "git_dirty": git_dirty()}  # asked once per run folder
+    here = {"git_commit": git_commit(), "git_dirty": git_dirty(), "code_digest": code_digest()}  # once per folder
     return {
         "identity": f.ident,
         "task": args.task, "agent": args.agent, "eta": f.spec.eta, "tau": f.spec.tau, "seed": f.spec.seed,
@@ -781,6 +807,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
         "device": device, "threads": int(args.threads),
         "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
         "versions": versions(), "git_commit": here["git_commit"], "git_dirty": here["git_dirty"],
+        "code_digest": here["code_digest"],
         "command": sys.argv, "host": platform.node(),
         "wall_columns": list(WALL_COLUMNS), "resumed_from_epoch": resumed,
         "code_history": code_history(f, resumed, here),
@@ -788,7 +815,8 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
 
 
 def code_history(f: RunFolder, resumed: int, here: dict[str, Any]) -> list[dict[str, Any]]:
-    """Which code trained which epochs: ``[{"from_epoch": e, "git_commit": c, "git_dirty": d}, ...]``.
+    """Which code trained which epochs: ``[{"from_epoch": e, "git_commit": c, "git_dirty": d,
+    "code_digest": h}, ...]`` (entries written before code_digest was recorded lack it).
 
     A run resumed across sessions may be trained on by several commits; the numbers must
     not change between them, but a reader should be able to see that they did. The entries
@@ -805,7 +833,7 @@ def code_history(f: RunFolder, resumed: int, here: dict[str, Any]) -> list[dict[
     history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
     if not history or any(history[-1].get(k) != v for k, v in here.items()):
         if history:
-            warn_if_code_changed(f, history[-1], resumed)
+            warn_if_code_changed(f, history[-1], resumed, here.get("code_digest"))
         history.append({"from_epoch": resumed, **here})
     return history
 

@@ -2,6 +2,9 @@
 and batches: every run of a batch equals, bit for bit, the same run trained alone."""
 
 import io
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -153,3 +156,32 @@ def test_a_trainer_flushes_subnormal_floats():
     make()
     assert float(torch.tensor([tiny]) * 1.0) == 0.0
     assert float((np.array([tiny]) * np.float32(1.0))[0]) == 0.0
+
+
+WORKERS = """
+import sys, warnings
+import torch
+from a2.config import LoopConfig, agent_config
+from a2.envs.point import PointReachEnv
+from a2.loop import Trainer, flush_denormals, intra_op_threads_flush
+torch.set_num_threads(2)
+if sys.argv[1] == "late":
+    torch.ones(1 << 20) * 2.0  # starts the worker threads before flushing is switched on
+flush_denormals()
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    Trainer.solo(PointReachEnv(max_episode_steps=6), "ddpg", agent_config("ddpg"), LoopConfig(epochs=1), 3)
+print(intra_op_threads_flush(), sum("intra-op threads do not flush" in str(w.message) for w in caught))
+"""
+
+
+@pytest.mark.parametrize("when, expected", [("late", "False 1"), ("first", "True 0")])
+def test_worker_threads_flush_only_when_switched_before_they_start(when, expected):
+    """Torch's intra-op threads copy the flush mode once, when they start: switched first, all
+    of them flush; switched after a parallel op, the workers do not, and a Trainer says so."""
+    if not torch.set_flush_denormal(False):
+        pytest.skip("this CPU cannot flush subnormal floats")
+    out = subprocess.run([sys.executable, "-c", WORKERS, when], capture_output=True, text=True, timeout=120,
+                         cwd=Path(__file__).resolve().parent.parent)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[-2] == expected

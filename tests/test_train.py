@@ -42,6 +42,19 @@ def cli(*args):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
+
+def test_train_with_several_threads_flushes_in_all_of_them(tmp_path):
+    """`a2 train --threads 2` switches flushing on before torch starts its worker threads, so
+    the Trainer's check finds every thread flushing and gives no warning."""
+    import torch
+
+    if not torch.set_flush_denormal(False):
+        pytest.skip("this CPU cannot flush subnormal floats")
+    proc = cli(*BASE, "--epochs", "1", "--threads", "2", "--out", str(tmp_path / "run"))
+    out, _ = proc.communicate(timeout=300)
+    assert proc.returncode == 0, out
+    assert "intra-op threads do not flush" not in out and (tmp_path / "run" / "progress.csv").exists()
+
 @pytest.mark.parametrize("flags,msg", [
     (["--task", "griddoorkey15", "--agent", "ddpg"], "use --agent dqn for grid tasks"),
     (["--task", "chestpush", "--agent", "dqn"], "use --agent ddpg or --agent sac"),
@@ -423,7 +436,8 @@ def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
 
 
 def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch, capsys):
-    """A run resumed under newer code says so: run.json lists each commit and its first epoch."""
+    """A run resumed under another commit says so in run.json: each commit with its first epoch
+    and the digest of the code on disk (here the same code, so the resume does not warn)."""
     import a2.train as train
 
     out, flags = tmp_path / "run", [*BASE, "--epochs", "3"]
@@ -443,12 +457,14 @@ def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch,
     monkeypatch.setattr(train, "_warned", {})
     capsys.readouterr()
     assert main(["train", *flags, "--out", str(out)]) == 0
-    # epoch 1 came from uncommitted code: the resume says its later epochs may be from other code
-    err = capsys.readouterr().err
-    assert "was trained up to epoch 1 by commit aaaaaaaaaaaa; the code resuming it may differ" in err
+    # same code on disk under another commit: the digest says it is the same code, no warning
+    assert "warning" not in capsys.readouterr().err
     info = json.loads((out / "run.json").read_text())
-    assert info["code_history"] == [{"from_epoch": 0, "git_commit": "a" * 40, "git_dirty": True},
-                                    {"from_epoch": 1, "git_commit": "b" * 40, "git_dirty": False}]
+    digest = train.code_digest()
+    assert info["code_history"] == [
+        {"from_epoch": 0, "git_commit": "a" * 40, "git_dirty": True, "code_digest": digest},
+        {"from_epoch": 1, "git_commit": "b" * 40, "git_dirty": False, "code_digest": digest}]
+    assert info["code_digest"] == digest and len(digest) == 16
     assert info["git_commit"] == "b" * 40 and info["resumed_from_epoch"] == 1
 
 
@@ -504,16 +520,41 @@ def test_resume_warns_only_when_the_code_changed(tmp_path, monkeypatch, capsys):
     assert train.code_changed_since(first) == []
     assert train.code_changed_since("f" * 40) is None
     folder = SimpleNamespace(path=Path("runs/x/seed11"))
-    train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4)
+    train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4, train.code_digest())
     assert capsys.readouterr().err == ""
     (repo / "a2" / "m.py").write_text("x = 2\n")  # uncommitted code change
     (repo / "a2" / "new.py").write_text("y = 1\n")  # and a module git does not track yet
     assert train.code_changed_since(first) == ["a2/m.py", "a2/new.py"]
     assert train.code_changed_since("--output=x") is None and train.code_changed_since(None) is None
     monkeypatch.setattr(train, "_warned", {})
-    train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4)
-    train.warn_if_code_changed(SimpleNamespace(path=Path("runs/x/seed22")), {"git_commit": first}, 4)
+    train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4, train.code_digest())
+    train.warn_if_code_changed(SimpleNamespace(path=Path("runs/x/seed22")), {"git_commit": first}, 4, None)
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 2 and "runs/x/seed11 was trained up to epoch 4" in err[0]
     assert "differs in a2/m.py, a2/new.py" in err[0]
     assert err[1] == "a2 train: warning: runs/x/seed22 too (same code change as runs/x/seed11)"
+
+
+def test_code_digest_tells_two_uncommitted_states_of_one_commit_apart(tmp_path, monkeypatch, capsys):
+    """Two states of uncommitted code at the same commit share git_commit and git_dirty; their
+    digests differ, so code_history records the second and the resume warns. Byte-identical
+    code committed later (a results-only commit) is recorded too, without a warning."""
+    import a2.train as train
+
+    repo, commit, first = git_checkout(tmp_path, monkeypatch)
+    (repo / "a2" / "m.py").write_text("x = 2\n")
+    one = {"git_commit": first, "git_dirty": True, "code_digest": train.code_digest()}
+    (repo / "README.md").write_text("prose\n")  # prose is not code
+    assert train.code_digest() == one["code_digest"]
+    folder = SimpleNamespace(path=tmp_path / "run", info_file=tmp_path / "run.partial.json")
+    folder.info_file.write_text(json.dumps({"code_history": [{"from_epoch": 0, **one}]}))
+    (repo / "a2" / "m.py").write_text("x = 3\n")
+    two = {"git_commit": first, "git_dirty": True, "code_digest": train.code_digest()}
+    assert two["code_digest"] != one["code_digest"]
+    assert train.code_history(folder, 4, two) == [{"from_epoch": 0, **one}, {"from_epoch": 4, **two}]
+    assert "was trained up to epoch 4 by commit" in capsys.readouterr().err
+    folder.info_file.write_text(json.dumps({"code_history": [{"from_epoch": 0, **two}]}))
+    three = {"git_commit": commit("the same code, committed"), "git_dirty": False,
+             "code_digest": train.code_digest()}
+    assert train.code_history(folder, 8, three) == [{"from_epoch": 0, **two}, {"from_epoch": 8, **three}]
+    assert capsys.readouterr().err == ""

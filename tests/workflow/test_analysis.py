@@ -85,6 +85,20 @@ def test_curve_band_and_smoothing():
     assert b.equals(plot.curve(df, "bootstrap95", 1, 1000, 0))  # seeded from config: reproducible
 
 
+def test_solver_label_moves_off_curves_that_plateau_at_its_line():
+    """The solver label takes the first free spot of right-above, right-below, left-above,
+    left-below: a curve ending just above the line pushes it below, one ending around the line
+    to the left end (where the curves start at 0), and without curves it stays right-above."""
+    ep = np.arange(1, 51)
+    def band(mean):
+        return pd.DataFrame({"epoch": ep, "mean": mean, "low": mean - 0.05, "high": mean + 0.05})
+    rising = lambda top: band(np.minimum(top, np.maximum(0.0, (ep - 10) / 20)))  # noqa: E731
+    assert plot.ceiling_label_spot([], 0.7) == (1.0, "right", "bottom")
+    assert plot.ceiling_label_spot([rising(0.3)], 0.7) == (1.0, "right", "bottom")
+    assert plot.ceiling_label_spot([rising(0.78)], 0.7) == (1.0, "right", "top")
+    assert plot.ceiling_label_spot([rising(0.78), rising(0.66)], 0.7) == (0.0, "left", "bottom")
+    assert plot.ceiling_label_spot([band(np.full(50, 0.7))], 0.7) == (1.0, "right", "bottom")  # nowhere free
+
 def test_statistics():
     assert stats.iqm([0, 1, 2, 3, 100]) == pytest.approx(2.0)
     assert stats.auc(np.array([0.0, 1.0])) == pytest.approx(0.5)

@@ -109,7 +109,7 @@ def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, st
         frame_axes(ax, panel, data[data["panel"] == panel.id])
         return
     sub_all = data[data["panel"] == panel.id]
-    n_var = len(panel.variants)
+    n_var, drawn = len(panel.variants), []
     for i, v in enumerate(panel.variants):
         # earlier variants are drawn wider, so curves that coincide (e.g. all at 0) stay visible
         width = 1.0 + 1.8 * (n_var - 1 - i) / max(n_var - 1, 1)
@@ -125,14 +125,39 @@ def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, st
         sns.lineplot(x=c["epoch"], y=c["mean"], ax=ax, color=v.color, label=text, linewidth=width,
                      legend=False)
         ax.fill_between(c["epoch"], c["low"], c["high"], color=v.color, alpha=0.25, linewidth=0)
+        drawn.append(c)
     if panel.task in ceiling:
         level = ceiling[panel.task]
         ax.axhline(level, color="0.35", linestyle="--", linewidth=1.0, label="scripted solver")
-        ax.annotate(f"solver {level:.2f}", (1.0, level), xycoords=("axes fraction", "data"),
-                    xytext=(-2, 2), textcoords="offset points", ha="right", va="bottom",
-                    fontsize=6, color="0.35")
+        x, ha, va = ceiling_label_spot(drawn, level)
+        ax.annotate(f"solver {level:.2f}", (x, level), xycoords=("axes fraction", "data"),
+                    xytext=(2 if ha == "left" else -2, 2 if va == "bottom" else -2),
+                    textcoords="offset points", ha=ha, va=va, fontsize=6, color="0.35")
     ax.set_ylabel("test success rate")
     frame_axes(ax, panel, sub_all)
+
+
+LABEL_HEIGHT, LABEL_WIDTH = 0.08, 0.2
+"""Room the solver label takes: success-rate units above or below its line, share of the x range."""
+
+
+def ceiling_label_spot(curves: list[pd.DataFrame], level: float) -> tuple[float, str, str]:
+    """Where the solver label goes (x in axes fraction, ha, va): the first of right-above,
+    right-below, left-above, left-below whose box no curve's band enters, so the label never
+    sits on a curve that plateaus at the solver's level (right-above if every spot is taken)."""
+    spots = [(1.0, "right", "bottom"), (1.0, "right", "top"), (0.0, "left", "bottom"), (0.0, "left", "top")]
+    if not curves:
+        return spots[0]
+    first = min(float(c["epoch"].min()) for c in curves)
+    last = max(float(c["epoch"].max()) for c in curves)
+    span = max(last - first, 1.0)
+    for x, ha, va in spots:
+        lo_x, hi_x = (last - LABEL_WIDTH * span, last) if x == 1.0 else (first, first + LABEL_WIDTH * span)
+        lo_y, hi_y = (level, level + LABEL_HEIGHT) if va == "bottom" else (level - LABEL_HEIGHT, level)
+        if not any(((c["epoch"] >= lo_x) & (c["epoch"] <= hi_x) & (c["high"] >= lo_y) & (c["low"] <= hi_y)).any()
+                   for c in curves):
+            return x, ha, va
+    return spots[0]
 
 
 def frame_axes(ax, panel: figspec.Panel, sub_all: pd.DataFrame) -> None:
