@@ -22,7 +22,8 @@ def workflow_with_committed(tmp_path, runs, scale: str, task: str):
     return wd
 
 
-@pytest.mark.parametrize("panel,task,epochs", [("fig4a", "griddoorkey15", 31), ("fig4b", "griddoorkey25", 51)])
+@pytest.mark.parametrize("panel,task,epochs", [("fig4a", "griddoorkey15", 31), ("fig4b", "griddoorkey25", 51),
+                                               ("fig3a", "griddoorkey25", 51)])
 def test_paper_panel_redraws_from_the_committed_runs_without_training(tmp_path, spec, panel, task, epochs):
     runs = spec.panel_runs(spec.panel(panel), [11, 22, 33, 44, 55])
     wd = workflow_with_committed(tmp_path, runs, "paper", task)
@@ -33,7 +34,7 @@ def test_paper_panel_redraws_from_the_committed_runs_without_training(tmp_path, 
     snakemake(wd, "-j2", *NO_PROFILE, panel)
     assert (wd / f"figures/paper/{panel}.png").stat().st_size > 10_000
     tidy = (wd / f"results/paper/tidy/{panel}.csv").read_text().splitlines()
-    assert len(tidy) == 1 + 15 * epochs  # header + 15 runs x all their epochs
+    assert len(tidy) == 1 + len(runs) * epochs  # header + every run (5 seeds per curve) x all its epochs
 
 
 def test_early_robot_runs_redraw_fig4d_without_training(tmp_path, spec):
@@ -48,20 +49,3 @@ def test_early_robot_runs_redraw_fig4d_without_training(tmp_path, spec):
     assert (wd / "figures/early/fig4d.png").stat().st_size > 10_000
     tidy = (wd / "results/early/tidy/fig4d.csv").read_text().splitlines()
     assert len(tidy) == 1 + 3 * 2 * 3  # header + 3 variants x 2 seeds x 3 epochs
-
-
-def test_partial_fig3a_redraws_from_the_committed_runs_without_training(tmp_path, spec):
-    """Fig. 3a at paper scale is committed in part (vanilla and AD from Fig. 4b at 5 seeds, the
-    other eta values at seeds 11, 22, 33): with allow_partial it plans no training and draws
-    every committed epoch of every committed run."""
-    runs = [r for r in spec.panel_runs(spec.panel("fig3a"), [11, 22, 33, 44, 55])
-            if (REPO / r.progress("paper")).exists()]
-    assert len(runs) >= 19, "fig3a: vanilla and AD at 5 seeds, eta 0.25 / 0.5 / 1 at 3 or more"
-    wd = workflow_with_committed(tmp_path, runs, "paper", "griddoorkey25")
-    cfg = ("--config", "allow_partial=true")
-    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "fig3a", *cfg).stdout)
-    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
-    snakemake(wd, "-j2", *NO_PROFILE, "fig3a", *cfg)
-    assert (wd / "figures/paper/fig3a.png").stat().st_size > 10_000
-    tidy = (wd / "results/paper/tidy/fig3a.csv").read_text().splitlines()
-    assert len(tidy) == 1 + len(runs) * 51
