@@ -49,3 +49,20 @@ def test_early_robot_runs_redraw_fig4d_without_training(tmp_path, spec):
     assert (wd / "figures/early/fig4d.png").stat().st_size > 10_000
     tidy = (wd / "results/early/tidy/fig4d.csv").read_text().splitlines()
     assert len(tidy) == 1 + 3 * 2 * 3  # header + 3 variants x 2 seeds x 3 epochs
+
+
+def test_early_subgoal_panels_redraw_without_training(tmp_path, spec):
+    """Seed 11 of every subgoals panel (ChestPush DDPG and SAC, ChestPickAndPlace and BlockStack
+    DDPG, vanilla and ADAE) is committed at the early scale: the figure plans no training."""
+    panels = spec.panels_of("subgoals")
+    runs = sorted({r for p in panels for r in spec.panel_runs(p, [11])})
+    assert len(runs) == 8
+    wd = copy_workflow(tmp_path / "wf")
+    for r in runs:
+        shutil.copytree(REPO / r.dir("early"), wd / r.dir("early"))
+    shutil.copytree(REPO / "results/early/ceiling", wd / "results/early/ceiling")
+    cfg = ("--config", "scale=early", "seeds=[11]", "smoothing_window=1")
+    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "subgoals", *cfg).stdout)
+    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
+    snakemake(wd, "-j2", *NO_PROFILE, "subgoals", *cfg)
+    assert (wd / "figures/early/subgoals.png").stat().st_size > 10_000
