@@ -66,3 +66,15 @@ def test_early_subgoal_panels_redraw_without_training(tmp_path, spec):
     assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
     snakemake(wd, "-j2", *NO_PROFILE, "subgoals", *cfg)
     assert (wd / "figures/early/subgoals.png").stat().st_size > 10_000
+
+
+def test_early_sac_runs_redraw_fig4g_without_training(tmp_path, spec):
+    """ChestPush SAC at the early scale has vanilla, AD and ADAE for seed 11 (3 epochs each)."""
+    runs = spec.panel_runs(spec.panel("fig4g"), [11])
+    wd = workflow_with_committed(tmp_path, runs, "early", "chestpush")
+    cfg = ("--config", "scale=early", "seeds=[11]", "smoothing_window=1")
+    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "fig4g", *cfg).stdout)
+    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
+    snakemake(wd, "-j2", *NO_PROFILE, "fig4g", *cfg)
+    tidy = (wd / "results/early/tidy/fig4g.csv").read_text().splitlines()
+    assert len(tidy) == 1 + 3 * 3  # header + 3 variants x 1 seed x 3 epochs
