@@ -78,3 +78,20 @@ def test_early_sac_runs_redraw_fig4g_without_training(tmp_path, spec):
     snakemake(wd, "-j2", *NO_PROFILE, "fig4g", *cfg)
     tidy = (wd / "results/early/tidy/fig4g.csv").read_text().splitlines()
     assert len(tidy) == 1 + 3 * 3  # header + 3 variants x 1 seed x 3 epochs
+
+
+def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path, spec):
+    """Fig. 3d at paper scale is committed in part (tau_S = 0.3 from Fig. 4b at 5 seeds, tau_S =
+    0.1 at seeds 11 and 22): with allow_partial it plans no training and draws every committed
+    epoch of every committed run."""
+    runs = [r for r in spec.panel_runs(spec.panel("fig3d"), [11, 22, 33, 44, 55])
+            if (REPO / r.progress("paper")).exists()]
+    assert len(runs) >= 7, "fig3d: tau_S 0.3 at 5 seeds, tau_S 0.1 at 2 or more"
+    wd = workflow_with_committed(tmp_path, runs, "paper", "griddoorkey25")
+    cfg = ("--config", "allow_partial=true")
+    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "fig3d", *cfg).stdout)
+    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
+    snakemake(wd, "-j2", *NO_PROFILE, "fig3d", *cfg)
+    assert (wd / "figures/paper/fig3d.png").stat().st_size > 10_000
+    tidy = (wd / "results/paper/tidy/fig3d.csv").read_text().splitlines()
+    assert len(tidy) == 1 + len(runs) * 51
