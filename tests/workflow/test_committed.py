@@ -9,17 +9,28 @@ from conftest import REPO, copy_workflow, job_counts, snakemake
 NO_PROFILE = ("--workflow-profile", "none")
 
 
-def workflow_with_committed(tmp_path, runs, scale: str, task: str):
-    """A workflow copy holding the committed runs of ``scale`` and ``task``'s ceiling."""
+def workflow_with_committed(tmp_path, runs, scale: str, tasks: str | list[str]):
+    """A workflow copy holding the committed runs of ``scale`` and the ceilings of ``tasks``."""
     missing = [r.progress(scale) for r in runs if not (REPO / r.progress(scale)).exists()]
     assert not missing, f"committed {scale}-scale runs are missing: {missing}"
     wd = copy_workflow(tmp_path / "wf")
     for r in runs:
         shutil.copytree(REPO / r.dir(scale), wd / r.dir(scale))
-    ceiling = f"results/{scale}/ceiling/{task}.json"
-    (wd / ceiling).parent.mkdir(parents=True)
-    shutil.copy2(REPO / ceiling, wd / ceiling)
+    for task in [tasks] if isinstance(tasks, str) else tasks:
+        ceiling = f"results/{scale}/ceiling/{task}.json"
+        (wd / ceiling).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(REPO / ceiling, wd / ceiling)
     return wd
+
+
+def redraw_without_training(wd, target: str, *cfg: str) -> dict:
+    """Dry-run ``target``: it must plan no training and no ceiling job; then draw it for real.
+    Returns the dry run's job counts."""
+    proc = snakemake(wd, "-n", *NO_PROFILE, target, *cfg)
+    counts = job_counts(proc.stdout)
+    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0, proc.stdout[-2000:]
+    snakemake(wd, "-j2", *NO_PROFILE, target, *cfg)
+    return counts
 
 
 @pytest.mark.parametrize("panel,task,epochs", [("fig4a", "griddoorkey15", 31), ("fig4b", "griddoorkey25", 51),
@@ -27,11 +38,8 @@ def workflow_with_committed(tmp_path, runs, scale: str, task: str):
 def test_paper_panel_redraws_from_the_committed_runs_without_training(tmp_path, spec, panel, task, epochs):
     runs = spec.panel_runs(spec.panel(panel), [11, 22, 33, 44, 55])
     wd = workflow_with_committed(tmp_path, runs, "paper", task)
-    proc = snakemake(wd, "-n", *NO_PROFILE, panel)
-    counts = job_counts(proc.stdout)
-    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0, proc.stdout[-2000:]
+    counts = redraw_without_training(wd, panel)
     assert counts["plot_panel"] == 1 and counts["aggregate_panel"] == 1
-    snakemake(wd, "-j2", *NO_PROFILE, panel)
     assert (wd / f"figures/paper/{panel}.png").stat().st_size > 10_000
     tidy = (wd / f"results/paper/tidy/{panel}.csv").read_text().splitlines()
     assert len(tidy) == 1 + len(runs) * epochs  # header + every run (5 seeds per curve) x all its epochs
@@ -43,9 +51,7 @@ def test_early_robot_runs_redraw_fig4d_without_training(tmp_path, spec):
     runs = spec.panel_runs(spec.panel("fig4d"), [11, 22])
     wd = workflow_with_committed(tmp_path, runs, "early", "chestpush")
     cfg = ("--config", "scale=early", "seeds=[11,22]", "smoothing_window=1")
-    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "fig4d", *cfg).stdout)
-    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
-    snakemake(wd, "-j2", *NO_PROFILE, "fig4d", *cfg)
+    redraw_without_training(wd, "fig4d", *cfg)
     assert (wd / "figures/early/fig4d.png").stat().st_size > 10_000
     tidy = (wd / "results/early/tidy/fig4d.csv").read_text().splitlines()
     assert len(tidy) == 1 + 3 * 2 * 3  # header + 3 variants x 2 seeds x 3 epochs
@@ -57,14 +63,9 @@ def test_early_subgoal_panels_redraw_without_training(tmp_path, spec):
     panels = spec.panels_of("subgoals")
     runs = sorted({r for p in panels for r in spec.panel_runs(p, [11])})
     assert len(runs) == 8
-    wd = copy_workflow(tmp_path / "wf")
-    for r in runs:
-        shutil.copytree(REPO / r.dir("early"), wd / r.dir("early"))
-    shutil.copytree(REPO / "results/early/ceiling", wd / "results/early/ceiling")
+    wd = workflow_with_committed(tmp_path, runs, "early", sorted({p.task for p in panels}))
     cfg = ("--config", "scale=early", "seeds=[11]", "smoothing_window=1")
-    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "subgoals", *cfg).stdout)
-    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
-    snakemake(wd, "-j2", *NO_PROFILE, "subgoals", *cfg)
+    redraw_without_training(wd, "subgoals", *cfg)
     assert (wd / "figures/early/subgoals.png").stat().st_size > 10_000
 
 
@@ -73,9 +74,7 @@ def test_early_sac_runs_redraw_fig4g_without_training(tmp_path, spec):
     runs = spec.panel_runs(spec.panel("fig4g"), [11])
     wd = workflow_with_committed(tmp_path, runs, "early", "chestpush")
     cfg = ("--config", "scale=early", "seeds=[11]", "smoothing_window=1")
-    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "fig4g", *cfg).stdout)
-    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
-    snakemake(wd, "-j2", *NO_PROFILE, "fig4g", *cfg)
+    redraw_without_training(wd, "fig4g", *cfg)
     tidy = (wd / "results/early/tidy/fig4g.csv").read_text().splitlines()
     assert len(tidy) == 1 + 3 * 3  # header + 3 variants x 1 seed x 3 epochs
 
@@ -89,9 +88,7 @@ def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path
     assert len(runs) >= 7, "fig3d: tau_S 0.3 at 5 seeds, tau_S 0.1 at 2 or more"
     wd = workflow_with_committed(tmp_path, runs, "paper", "griddoorkey25")
     cfg = ("--config", "allow_partial=true")
-    counts = job_counts(snakemake(wd, "-n", *NO_PROFILE, "fig3d", *cfg).stdout)
-    assert counts.get("train", 0) == 0 and counts.get("ceiling", 0) == 0
-    snakemake(wd, "-j2", *NO_PROFILE, "fig3d", *cfg)
+    redraw_without_training(wd, "fig3d", *cfg)
     assert (wd / "figures/paper/fig3d.png").stat().st_size > 10_000
     tidy = (wd / "results/paper/tidy/fig3d.csv").read_text().splitlines()
     assert len(tidy) == 1 + len(runs) * 51
