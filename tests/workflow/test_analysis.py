@@ -226,6 +226,31 @@ def test_subgoals_panel_has_one_row_per_subgoal_and_draws_each(tree, spec):
     assert "subgoals" not in spec.curve_figures() and spec.curve_figures() == ["fig3", "fig4"]
 
 
+def test_coinciding_subgoal_curves_of_two_variants_stay_visible(tree, spec):
+    # vanilla and ADAE both at 0 on every subgoal (BlockStack's later subgoals): vanilla, drawn
+    # first, must be wider than ADAE on top of it, or its lines vanish under ADAE's
+    rows = ["epoch,env_steps,test_success,demo_success_0,demo_success_1,demo_success_2"]
+    rows += [f"{e},{e * 40000},0.0,0.0,0.0,0.0" for e in (1, 2, 3)]
+    for eta, tau in (("0", "none"), ("0.75", "0.3")):
+        d = tree / figspec.Run("chestpush", "ddpg", eta, tau, 11).dir("early")
+        d.mkdir(parents=True)
+        (d / "progress.csv").write_text("\n".join(rows) + "\n")
+    tidy, missing = aggregate.aggregate_panel(spec, "subgoalsa", "early", [11], allow_partial=False, root=tree)
+    assert missing == []
+    import matplotlib.colors as mcolors
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots()
+    panel = spec.panel("subgoalsa")
+    plot.draw_panel(ax, panel, tidy, "name", plot.Style("minmax", 1, 1, 100, 0, "early"), {}, spec)
+    plt.close(fig)
+    drawn = [line for line in ax.get_lines() if len(line.get_xdata())]
+    width = {v.id: {line.get_linewidth() for line in drawn
+                    if mcolors.same_color(line.get_color(), v.color)} for v in panel.variants}
+    assert [len(w) for w in width.values()] == [1, 1]  # one width per variant, 3 lines each
+    (w_first,), (w_last,) = width.values()
+    assert w_first > w_last + 1.0
+
+
 def test_a_figure_mixing_subgoals_and_curves_is_refused(tree):
     path = tree / "config" / "figures.yaml"
     text = path.read_text().replace("a: {task: chestpush,         agent: ddpg, study: subgoals",

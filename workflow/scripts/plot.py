@@ -67,6 +67,12 @@ class Style:
     scale: str
 
 
+def line_width(i: int, n_variants: int) -> float:
+    """Line width of the i-th of a panel's variants: earlier ones are drawn wider and first, so
+    curves that coincide (e.g. several variants at 0) stay visible under the later, narrower ones."""
+    return 1.0 + 1.8 * (n_variants - 1 - i) / max(n_variants - 1, 1)
+
+
 SUBGOAL_STYLES = (("-", "o"), ((0, (5, 2)), "s"), (":", "^"), ("-.", "D"))
 """Line style and marker of subgoal i (colour = variant)."""
 
@@ -81,20 +87,21 @@ def draw_subgoals(ax, spec: figspec.FigureSpec, panel: figspec.Panel, data: pd.D
     sub_all = data[data["panel"] == panel.id]
     n_sub = int(sub_all["subgoal"].max()) + 1 if len(sub_all) else 0
     names = spec.subgoal_names(panel.task, n_sub)
-    for v in panel.variants:
+    for k, v in enumerate(panel.variants):
         sub = sub_all[sub_all["variant"] == v.id]
         text = getattr(v, legend_key)
         if sub.empty:
             ax.plot([], [], color=v.color, label=f"{text} (no runs yet)")
             continue
         n = sub["seed"].nunique()
-        ax.plot([], [], color=v.color, linewidth=1.4,
+        width = line_width(k, len(panel.variants))
+        ax.plot([], [], color=v.color, linewidth=width,
                 label=f"{text} ({n}/{st.n_seeds} seeds)" if n < st.n_seeds else text)
         for i in range(n_sub):
             c = curve(sub[sub["subgoal"] == i], "minmax", st.window, st.n_boot, st.boot_seed)
             style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
-            ax.plot(c["epoch"], c["mean"], color=v.color, linestyle=style, linewidth=1.4, marker=marker,
-                    markersize=3.5)
+            ax.plot(c["epoch"], c["mean"], color=v.color, linestyle=style, linewidth=width, marker=marker,
+                    markersize=2.0 + 1.5 * width)
     for i in range(n_sub):
         style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
         ax.plot([], [], color="0.45", linestyle=style, linewidth=1.2, marker=marker, markersize=3.5,
@@ -109,10 +116,9 @@ def draw_panel(ax, panel: figspec.Panel, data: pd.DataFrame, legend_key: str, st
         frame_axes(ax, panel, data[data["panel"] == panel.id])
         return
     sub_all = data[data["panel"] == panel.id]
-    n_var, drawn = len(panel.variants), []
+    drawn = []
     for i, v in enumerate(panel.variants):
-        # earlier variants are drawn wider, so curves that coincide (e.g. all at 0) stay visible
-        width = 1.0 + 1.8 * (n_var - 1 - i) / max(n_var - 1, 1)
+        width = line_width(i, len(panel.variants))
         text = getattr(v, legend_key)
         sub = sub_all[sub_all["variant"] == v.id]
         if sub.empty:
