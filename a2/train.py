@@ -716,8 +716,9 @@ def start_folders(args, trainer, todo: list[RunFolder], loop_cfg, device: str, d
                   session: Session) -> None:
     """Describe each run in run.partial.json and write its rows so far, before training on."""
     session.epochs, session.saved_epoch = loop_cfg.epochs, done
+    here = code_state()  # one batch, one state of the code: read it once, not once per run
     for r, f in enumerate(todo):
-        write_json(f.partial_json, run_info(args, f, trainer, loop_cfg, device, done, todo))
+        write_json(f.partial_json, run_info(args, f, trainer, loop_cfg, device, done, todo, here))
         write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
 
 
@@ -784,14 +785,20 @@ def resume(trainer, todo: list[RunFolder], states: list[dict[str, Any] | None], 
         print(f"a2 train: resuming {len(todo)} run(s) after epoch {done}/{loop_cfg.epochs}", flush=True)
 
 
-def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, todo) -> dict[str, Any]:
+def code_state() -> dict[str, Any]:
+    """The code that trains now: its commit, whether it differs from it, and its digest."""
+    return {"git_commit": git_commit(), "git_dirty": git_dirty(), "code_digest": code_digest()}
+
+
+def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, todo,
+             here: dict[str, Any]) -> dict[str, Any]:
+    """run.json of run ``f`` (``here``: the ``code_state`` of this start)."""
     import numpy as np
 
     from a2.config import agent_config, get_scale, to_dict
 
     u = trainer.runs[0].u
     cfg = run_loop_config(args, f.spec)
-    here = {"git_commit": git_commit(), "git_dirty": git_dirty(), "code_digest": code_digest()}  # once per folder
     return {
         "identity": f.ident,
         "task": args.task, "agent": args.agent, "eta": f.spec.eta, "tau": f.spec.tau, "seed": f.spec.seed,

@@ -169,6 +169,24 @@ def test_seeds_layout_and_finished_runs_are_skipped(tmp_path, capsys):
     assert (out / "seed1" / "progress.csv").read_text() == before
 
 
+def test_a_batch_reads_the_state_of_its_code_once(tmp_path, monkeypatch):
+    """One batch is trained by one state of the code: its digest (a read of every module) and
+    git's view are taken once per start and shared by every run's run.json."""
+    import a2.train as train
+
+    calls = []
+    real = train.code_digest
+    monkeypatch.setattr(train, "code_digest", lambda: calls.append(1) or real())
+    out = tmp_path / "v"
+    common = ["--task", "pointgrid", "--agent", "dqn", "--scale", "smoke"]
+    assert main(["train", *common, "--seeds", "1,2,3", "--out", str(out)]) == 0
+    assert len(calls) == 1
+    infos = [json.loads((out / f"seed{s}" / "run.json").read_text()) for s in (1, 2, 3)]
+    assert {i["code_digest"] for i in infos} == {real()}
+    assert all(i["code_history"] == [{"from_epoch": 0, **{k: i[k] for k in ("git_commit", "git_dirty",
+                                                                              "code_digest")}}] for i in infos)
+
+
 def test_batch_resume_after_sigkill_brings_runs_level_first(tmp_path):
     """A SIGKILL can fall between two runs' checkpoints: the rerun trains the runs that are
     behind alone up to the others, then all together, and every run ends as if never killed."""
