@@ -161,10 +161,22 @@ class Scale:
     """Epochs for tasks missing from ``epochs`` (the test-only toy tasks)."""
     note: str = ""
     """What the scale is for."""
+    paper_epoch_tasks: tuple[str, ...] = ()
+    """Tasks whose epochs take the paper's budget per epoch (cycles, J, gradient steps, K) instead."""
 
     def epochs_for(self, task: str) -> int:
         table = PAPER_EPOCHS if self.epochs is None else self.epochs
         return int(table.get(task, self.default_epochs))
+
+    def epoch_budget(self, task: str) -> dict[str, int]:
+        """What one epoch of ``task`` costs at this scale: cycles, J, gradient steps per episode, K."""
+        src = SCALES["paper"] if task in self.paper_epoch_tasks else self
+        return {"cycles": src.cycles, "episodes_per_cycle": src.episodes_per_cycle,
+                "grad_steps_per_episode": src.grad_steps_per_episode, "test_episodes": src.test_episodes}
+
+    def paper_sized(self, task: str) -> bool:
+        """Whether an epoch of ``task`` here is an epoch of the paper (a paper run's first epochs)."""
+        return self.epoch_budget(task) == SCALES["paper"].epoch_budget(task)
 
 
 SCALES: dict[str, Scale] = {
@@ -185,11 +197,12 @@ SCALES: dict[str, Scale] = {
     "quick": Scale(
         "quick",
         {"griddoorkey15": 12, "griddoorkey25": 12, "griddoorkey35": 12,
-         "chestpush": 6, "chestpickandplace": 6, "blockstack": 6},
+         "chestpush": 2, "chestpickandplace": 2, "blockstack": 2},
         cycles=1, episodes_per_cycle=16, grad_steps_per_episode=8, test_episodes=4,
-        default_epochs=6,
-        note="a pipeline check of the whole figure grid (93 min for 255 runs on 2 cores; curves stay "
-             "at 0 at this budget): J=16 kept so eta means the same.",
+        default_epochs=2, paper_epoch_tasks=("griddoorkey15",),
+        note="an hour on 2 cores: GridDoorKey15 (Fig. 4a) trains the paper's first 12 epochs, where "
+             "AD and ADAE part from vanilla; every other run is a pipeline check at a tiny budget "
+             "(J=16 kept so eta means the same) and learns nothing.",
     ),
     "smoke": Scale(
         "smoke", {}, cycles=1, episodes_per_cycle=2, grad_steps_per_episode=2,
@@ -210,11 +223,8 @@ def loop_config(task: str, scale: str | Scale, eta: float = 0.0, tau: float | No
                 **overrides: Any) -> LoopConfig:
     """The loop settings of ``task`` at ``scale`` with the method knobs eta and tau."""
     s = get_scale(scale) if isinstance(scale, str) else scale
-    cfg = LoopConfig(
-        epochs=s.epochs_for(task), cycles=s.cycles, episodes_per_cycle=s.episodes_per_cycle,
-        grad_steps_per_episode=s.grad_steps_per_episode, test_episodes=s.test_episodes,
-        eta=float(eta), tau=None if tau is None else float(tau),
-    )
+    cfg = LoopConfig(epochs=s.epochs_for(task), **s.epoch_budget(task), eta=float(eta),
+                     tau=None if tau is None else float(tau))
     return replace(cfg, **overrides) if overrides else cfg
 
 

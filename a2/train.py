@@ -263,7 +263,10 @@ def identity(args: argparse.Namespace, spec) -> dict[str, Any]:
     return {
         "task": args.task, "agent": args.agent, "eta": spec.eta, "tau": spec.tau,
         "seed": spec.seed, "scale": args.scale,
-        "scale_budgets": {k: v for k, v in to_dict(scale).items() if k not in ("epochs", "note")},
+        # the scale's own budgets (the run's effective ones are "loop"); the fields that name
+        # per-task exceptions stay out, so adding one never changes the identity of older runs
+        "scale_budgets": {k: v for k, v in to_dict(scale).items()
+                          if k not in ("epochs", "note", "paper_epoch_tasks")},
         "loop": to_dict(run_loop_config(args, spec)),
         "agent_config": to_dict(agent_config(args.agent)),
     }

@@ -10,6 +10,9 @@ so a busy shared box disturbs it less than wall time; on an otherwise idle core 
   is timed after a warm-up cycle and multiplied by 50 cycles, plus the per-epoch tests
   estimated from timed test episodes (K = 30 per final goal and per subgoal).
 
+* A task whose epochs at some scale are the paper's (``Scale.paper_sized``: GridDoorKey15 at
+  ``quick``) gets no row of that scale: the workflow multiplies out its paper row instead.
+
 ``seconds_per_run`` = epochs x seconds_per_epoch + the measured start-up of one run
 (python, torch and env imports, env construction), because every run is its own process.
 Pairs whose env is not importable yet are skipped with a message.
@@ -91,6 +94,8 @@ def main() -> None:
     p.add_argument("--out", default="config/cost_table.csv")
     p.add_argument("--pairs", default="", help="comma list task:agent (default: all nine)")
     a = p.parse_args()
+    from a2.config import get_scale
+
     pairs = [tuple(x.split(":")) for x in a.pairs.split(",")] if a.pairs else PAIRS
     rows = []
     for task, agent in pairs:
@@ -100,6 +105,8 @@ def main() -> None:
             print(f"skip {task}/{agent}: {type(e).__name__}: {e}", flush=True)
             continue
         for scale in a.scales.split(","):
+            if scale != "paper" and get_scale(scale).paper_sized(task):
+                continue  # the workflow derives it from the paper row (figspec.cost_row)
             epochs, spe = measure(task, agent, scale)
             rows.append({"task": task, "agent": agent, "scale": scale, "epochs": epochs,
                          "seconds_per_epoch": round(spe, 3), "seconds_per_run": round(epochs * spe + boot, 1)})

@@ -21,10 +21,12 @@ def run(script, *args, cwd=None):
 
 def test_bench_cost_writes_the_cost_table(tmp_path):
     out = tmp_path / "cost.csv"
-    run("bench_cost.py", "--scales", "smoke", "--pairs", "griddoorkey15:dqn,pointreach:sac", "--out", str(out))
+    run("bench_cost.py", "--scales", "smoke,quick", "--pairs", "griddoorkey15:dqn,pointreach:sac",
+        "--out", str(out))
     rows = list(csv.DictReader(out.open()))
-    assert [(r["task"], r["agent"], r["scale"]) for r in rows] == [("griddoorkey15", "dqn", "smoke"),
-                                                                   ("pointreach", "sac", "smoke")]
+    # GridDoorKey15's quick epochs are the paper's: no row of their own (derived from the paper row)
+    assert [(r["task"], r["agent"], r["scale"]) for r in rows] == [
+        ("griddoorkey15", "dqn", "smoke"), ("pointreach", "sac", "smoke"), ("pointreach", "sac", "quick")]
     assert all(float(r["seconds_per_run"]) > float(r["seconds_per_epoch"]) > 0 for r in rows)
 
 

@@ -1,6 +1,6 @@
 """Config dataclasses and the budget scales."""
 
-from dataclasses import fields
+from dataclasses import fields, replace
 
 import pytest
 
@@ -42,6 +42,19 @@ def test_scales_change_only_budgets(task):
         for f in fields(LoopConfig):
             if f.name not in BUDGET_FIELDS:
                 assert getattr(cfg, f.name) == getattr(ref, f.name), (name, f.name)
+
+
+def test_quick_trains_griddoorkey15_at_the_papers_epoch_size():
+    """quick's GridDoorKey15 runs are the first 12 epochs of the paper's runs (same loop settings,
+    so the same numbers); its other tasks keep quick's small epochs, and early is paper-sized."""
+    quick = get_scale("quick")
+    assert loop_config("griddoorkey15", "quick", eta=0.75) == replace(
+        loop_config("griddoorkey15", "paper", eta=0.75), epochs=12)
+    assert quick.paper_sized("griddoorkey15") and not quick.paper_sized("griddoorkey25")
+    small = loop_config("griddoorkey25", "quick")
+    assert (small.cycles, small.grad_steps_per_episode, small.test_episodes) == (1, 8, 4)
+    assert all(get_scale("early").paper_sized(t) for t in PAPER_EPOCHS)
+    assert not any(get_scale("smoke").paper_sized(t) for t in PAPER_EPOCHS)
 
 
 @pytest.mark.parametrize("eta,n", [(0.0, 0), (0.25, 4), (0.5, 8), (0.75, 12), (1.0, 16)])

@@ -576,3 +576,20 @@ def test_code_digest_tells_two_uncommitted_states_of_one_commit_apart(tmp_path, 
              "code_digest": train.code_digest()}
     assert train.code_history(folder, 8, three) == [{"from_epoch": 0, **two}, {"from_epoch": 8, **three}]
     assert capsys.readouterr().err == ""
+
+
+def test_committed_runs_keep_their_identity():
+    """Every committed run folder is still recognised as the run of its flags by this code: its
+    recorded identity equals the one `a2 train` computes now, so a rerun skips it as finished
+    (or resumes it) instead of refusing it as another configuration. A new budget field or a
+    default that moves would break this."""
+    import a2.train as train
+    from a2.loop import RunSpec
+
+    infos = sorted((Path(__file__).resolve().parents[1] / "results").glob("*/runs/*/*/seed*/run.json"))
+    assert len(infos) >= 60
+    for path in infos:
+        info = json.loads(path.read_text())
+        args = SimpleNamespace(task=info["task"], agent=info["agent"], scale=info["scale"], epochs=None)
+        spec = RunSpec(int(info["seed"]), float(info["eta"]), info["tau"])
+        assert train.identity(args, spec) == info["identity"], path

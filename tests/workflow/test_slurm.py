@@ -5,7 +5,7 @@ one-node one on Debian, as CI does); skipped otherwise. Two parts, both with the
 
 * one panel (fig4a) at smoke scale with two seeds: every training batch is a SLURM job
   asking for what the profile and config say, and the panel's figure is drawn;
-* one quick-scale run whose job is cancelled with ``scancel`` after its first checkpoint:
+* one quick-scale run (fig4b's ADAE, GridDoorKey25) whose job is cancelled with ``scancel`` after its first checkpoint:
   the profile's retries resubmit it, it resumes, and its progress.csv equals that of an
   uninterrupted run of the same flags (wall-clock column aside).
 """
@@ -28,6 +28,7 @@ import figspec
 
 PANEL = "fig4a"
 SMOKE_SEEDS = [11, 22]
+CANCEL_PANEL = "fig4b"  # at quick its runs take seconds (GridDoorKey15 trains paper-sized epochs there)
 CANCEL_VARIANT = ("0.75", "0.3")  # ADAE: the resume must also restore the adaptive-exploration state
 POLL_S = 5  # the plugin's first status check (default 40 s) comes this soon
 
@@ -184,7 +185,7 @@ def _uninterrupted(tmp_path: Path, group: figspec.TrainGroup) -> subprocess.Pope
 def test_cancelled_job_is_resubmitted_and_resumes(tmp_path):
     spec = figspec.load(REPO / "config/figures.yaml")
     eta, tau = CANCEL_VARIANT
-    run = next(r for r in spec.panel_runs(spec.panel(PANEL), [11]) if (r.eta, r.tau) == (eta, tau))
+    run = next(r for r in spec.panel_runs(spec.panel(CANCEL_PANEL), [11]) if (r.eta, r.tau) == (eta, tau))
     group = figspec.train_groups(spec, [run], "variant")[0]
     wd = copy_workflow(tmp_path / "wf")
     since, start = _since(), time.monotonic()

@@ -113,8 +113,9 @@ def _announce():
                    f"{SCALE} row for " + ", ".join(f"{t}-{a}" for t, a in lacking) + ".")
     if SCALE == "paper" and runs:
         msg.append("[a2] paper scale is cluster-sized. Committed paper runs redraw without training "
-                   "(README, \"Results so far\"); to check the whole pipeline on a laptop "
-                   "(~1.5 h, no learning yet):  snakemake -j2 --config scale=quick")
+                   "(README, \"Results so far\"); for a first look on a laptop "
+                   "(about an hour on 2 cores; Fig. 4a learns, the rest checks the pipeline):  "
+                   "snakemake -j2 --config scale=quick")
     # the stream Snakemake itself uses: stdout for a dry run's job list, stderr for a real run
     print("\n".join(msg), file=sys.stdout if workflow.dryrun else sys.stderr, flush=True)
 

@@ -324,19 +324,17 @@ def read_cost_table(path: str | Path) -> dict[tuple[str, str, str], dict[str, fl
     return table
 
 
-PAPER_SIZED_EPOCHS = ("early",)
-"""Scales whose epochs are the paper's (a2.config.SCALES): without a row of their own, their
-cost is the paper row's seconds per epoch times their epochs."""
-
-
 def cost_row(table: dict, task: str, agent: str, scale: str) -> dict[str, float] | None:
-    """The cost-table row of (task, agent, scale), derived from the paper row where allowed."""
-    row = table.get((task, agent, scale))
-    paper = table.get((task, agent, "paper"))
-    if row is not None or scale not in PAPER_SIZED_EPOCHS or not paper or "seconds_per_epoch" not in paper:
-        return row
+    """The cost-table row of (task, agent, scale). Where the scale's epochs of the task are the
+    paper's (``Scale.paper_sized``: all of ``early``, GridDoorKey15 at ``quick``) and the table
+    has no row of its own, it is the paper row's seconds per epoch times the scale's epochs."""
     from a2.config import get_scale
 
+    row = table.get((task, agent, scale))
+    paper = table.get((task, agent, "paper"))
+    sized = scale in SCALES and get_scale(scale).paper_sized(task)
+    if row is not None or not sized or not paper or "seconds_per_epoch" not in paper:
+        return row
     epochs = get_scale(scale).epochs_for(task)
     startup = max(0.0, paper.get("seconds_per_run", 0.0) - paper.get("epochs", 0.0) * paper["seconds_per_epoch"])
     return {"epochs": float(epochs), "seconds_per_epoch": paper["seconds_per_epoch"],
