@@ -75,6 +75,19 @@ def test_cost_table_gives_core_hour_estimate(workdir):
     assert "estimate unavailable" in proc.stdout
 
 
+def test_longest_training_batches_start_first(workdir):
+    """A train job's priority is its estimated seconds, so on two cores quick's paper-sized
+    GridDoorKey15 batches start at once instead of being left to run alone at the end."""
+    import re
+
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4", "--config", "scale=quick")
+    prio = dict(re.findall(r"^rule (train_\S+):\n(?:    .*\n)*?    priority: (\d+)$", proc.stdout, re.M))
+    assert len(prio) == 27  # 9 panels x 3 variants
+    first = sorted(prio, key=lambda k: -int(prio[k]))[:3]
+    assert all(k.startswith("train_griddoorkey15_") for k in first)
+    assert min(int(prio[k]) for k in first) > 10 * max(int(v) for k, v in prio.items() if k not in first)
+
+
 def test_bad_config_value_stops_before_any_job(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scale=huge", check=False)
     assert proc.returncode != 0

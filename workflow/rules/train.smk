@@ -23,6 +23,12 @@ def _group_runtime(group):
     return sum(train_runtime_of(r.task, r.agent, SCALE) for r in group.runs)
 
 
+def _group_seconds(group):
+    """Estimated CPU seconds of a group (the cost table's solo runs summed; 0 where it has no row)."""
+    rows = [figspec.cost_row(COST_TABLE, r.task, r.agent, SCALE) for r in group.runs]
+    return int(sum((row or {}).get("seconds_per_run", 0.0) for row in rows))
+
+
 for _g in TRAIN_GROUPS:
 
     rule:
@@ -41,6 +47,9 @@ for _g in TRAIN_GROUPS:
             task=_g.task,
             agent=_g.agent,
         threads: config["train_threads"]
+        # longest first: with few cores (-j2) the long batches (e.g. quick's GridDoorKey15)
+        # must not be left to the end, where they would run alone
+        priority: _group_seconds(_g)
         resources:
             runtime=_group_runtime(_g),
             mem_mb=config["mem_mb_train"] * len(_g.runs),
