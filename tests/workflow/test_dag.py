@@ -88,6 +88,27 @@ def test_longest_training_batches_start_first(workdir):
     assert min(int(prio[k]) for k in first) > 10 * max(int(v) for k, v in prio.items() if k not in first)
 
 
+def test_no_a2_on_path_stops_before_any_job(workdir):
+    """Started from a shell without the environment (no `a2` on PATH), a run that needs the
+    command stops at once with the fix, instead of every job failing on "command not found"."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    path = os.pathsep.join(["/usr/bin", "/bin"])
+    if shutil.which("a2", path=path):
+        pytest.skip("an a2 command is installed system-wide")
+    cmd = [sys.executable, "-m", "snakemake", "--directory", str(workdir), "-s", str(workdir / "Snakefile"),
+           *NO_PROFILE, "-j1", "ceilings", "--config", "scale=smoke"]
+    proc = subprocess.run(cmd, cwd=workdir, env={**os.environ, "PATH": path, "MPLBACKEND": "Agg"},
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode != 0
+    assert "no `a2` is on PATH" in proc.stderr and ". .venv/bin/activate" in proc.stderr
+    assert "(ceiling)" in proc.stderr and "command not found" not in proc.stderr + proc.stdout
+    assert not (workdir / "results" / "smoke" / "ceiling").exists()
+
+
 def test_bad_config_value_stops_before_any_job(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scale=huge", check=False)
     assert proc.returncode != 0

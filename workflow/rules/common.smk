@@ -126,12 +126,35 @@ def _announce_after_dry_run():
         _announce()
 
 
+A2_COMMAND_RULES = ("ceiling", "render")
+"""Rules besides the train rules whose shell command is the ``a2`` command."""
+
+
+def _check_a2_command():
+    """Stop before the first job when a job of this run calls ``a2`` and no ``a2`` is on PATH.
+
+    Without this the jobs fail one by one, each log saying only "a2: command not found"
+    (the usual cause: Snakemake started from a shell where the virtual environment is
+    not activated)."""
+    if workflow.dag is None or shutil.which("a2") is not None:
+        return
+    names = {g.name for g in TRAIN_GROUPS} | set(A2_COMMAND_RULES)
+    needs = sorted({job.rule.name for job in workflow.dag.needrun_jobs() if job.rule.name in names})
+    if needs:
+        print(f"[a2] error: {len(needs)} rule(s) of this run call the `a2` command ({', '.join(needs[:3])}"
+              f"{', ...' if len(needs) > 3 else ''}), but no `a2` is on PATH. Activate the environment "
+              "it was installed in (. .venv/bin/activate) or install it (pip install --no-deps -e .), "
+              "then rerun. Nothing was started.", file=sys.stderr, flush=True)
+        sys.exit(1)
+
+
 if workflow.is_main_process:
     import atexit
 
     atexit.register(_announce_after_dry_run)
 
     onstart:
+        _check_a2_command()
         _announce()  # a real run: the plan, once the DAG is known and before the first job
 
 
