@@ -593,3 +593,16 @@ def test_committed_runs_keep_their_identity():
         args = SimpleNamespace(task=info["task"], agent=info["agent"], scale=info["scale"], epochs=None)
         spec = RunSpec(int(info["seed"]), float(info["eta"]), info["tau"])
         assert train.identity(args, spec) == info["identity"], path
+
+
+def test_this_code_reproduces_a_committed_paper_epoch(tmp_path):
+    """The first paper-scale epoch of a committed run (GridDoorKey15 ADAE, seed 11: 800 episodes,
+    32,000 gradient steps, 120 test episodes, about a minute) comes out of this code with every
+    column equal, losses and adaptive-exploration rates included (wall_s aside). Any change that
+    moves the numbers of the committed results fails here first. (quick's GridDoorKey15 runs are
+    those runs' first 12 epochs; all 15 were measured identical with the 12 committed rows.)"""
+    committed = Path(__file__).resolve().parents[1] / "results/paper/runs/griddoorkey15-dqn/eta0.75-tau0.3/seed11"
+    out = tmp_path / "run"
+    assert main(["train", "--task", "griddoorkey15", "--agent", "dqn", "--eta", "0.75", "--tau", "0.3",
+                 "--seed", "11", "--scale", "quick", "--epochs", "1", "--out", str(out)]) == 0
+    assert read(out / "progress.csv") == read(committed / "progress.csv")[:1]

@@ -268,6 +268,13 @@ def test_early_scale_cost_comes_from_the_paper_rows_per_epoch():
     runs = [figspec.Run("chestpush", "ddpg", "0", "none", s) for s in (11, 22)]
     assert figspec.estimate_core_hours(runs, "early", table) == (pytest.approx(2 * 1810 / 3600), [])
     assert figspec.runtime_minutes("chestpush", "ddpg", "early", table, 1.5, 99) == 46 + 5
+    # quick's GridDoorKey15 epochs are the paper's: 12 of them, in the estimate and the cost report
+    table[("griddoorkey15", "dqn", "paper")] = {"epochs": 31.0, "seconds_per_epoch": 50.0, "seconds_per_run": 1553.0}
+    assert figspec.cost_row(table, "griddoorkey15", "dqn", "quick")["seconds_per_run"] == pytest.approx(603.0)
+    gdk = [figspec.Run("griddoorkey15", "dqn", "0", "none", s) for s in (11, 22)]
+    df, totals = cost.cost_tables(gdk, "quick", pd.DataFrame(columns=["task", "agent", "seconds", "core_hours",
+                                                                     "max_rss_mb"]), table, 1)
+    assert df.quick_core_hours_table.iloc[0] == pytest.approx(2 * 603 / 3600)
 
 
 def test_a_redrawn_figure_has_the_same_bytes(tmp_path):

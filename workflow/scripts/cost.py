@@ -50,7 +50,7 @@ def cost_tables(runs: list[figspec.Run], scale: str, bench: pd.DataFrame, table:
                    measured_core_hours=m.core_hours.sum() if len(m) else float("nan"),
                    measured_max_rss_mb=m.max_rss_mb.max() if len(m) else float("nan"))
         for s in figspec.SCALES:
-            t = table.get((task, agent, s), {})
+            t = figspec.cost_row(table, task, agent, s) or {}  # paper-sized epochs: from the paper row
             sec = t.get("seconds_per_run", float("nan"))
             row[f"{s}_s_per_run_table"] = sec
             row[f"{s}_core_hours_table"] = sec * n * threads / 3600.0
