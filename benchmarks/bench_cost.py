@@ -88,36 +88,59 @@ def measure(task: str, agent: str, scale_name: str) -> tuple[int, float]:
     return cfg.epochs, cfg.cycles * t_cycle + (1 + n) * cfg.test_episodes * t_test_ep
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scales", default="smoke,quick,paper")
-    p.add_argument("--out", default="config/cost_table.csv")
-    p.add_argument("--pairs", default="", help="comma list task:agent (default: all nine)")
-    a = p.parse_args()
+def measure_rows(pairs, scales: list[str]) -> tuple[list[dict], list[dict]]:
+    """Measured cost-table rows, and the rows the workflow derives from the paper rows for
+    paper-sized epochs (``Scale.paper_sized``; reported in the summary, never written)."""
     from a2.config import get_scale
 
-    pairs = [tuple(x.split(":")) for x in a.pairs.split(",")] if a.pairs else PAIRS
-    rows = []
+    rows, derived = [], []
     for task, agent in pairs:
         try:
             boot = startup_seconds(task)
         except Exception as e:  # env not written yet
             print(f"skip {task}/{agent}: {type(e).__name__}: {e}", flush=True)
             continue
-        for scale in a.scales.split(","):
+        for scale in scales:
             if scale != "paper" and get_scale(scale).paper_sized(task):
                 continue  # the workflow derives it from the paper row (figspec.cost_row)
             epochs, spe = measure(task, agent, scale)
             rows.append({"task": task, "agent": agent, "scale": scale, "epochs": epochs,
                          "seconds_per_epoch": round(spe, 3), "seconds_per_run": round(epochs * spe + boot, 1)})
             print(rows[-1], f"(start-up {boot:.1f} s)", flush=True)
-    for scale in a.scales.split(","):
+        paper = next((r for r in rows if (r["task"], r["agent"], r["scale"]) == (task, agent, "paper")), None)
+        for scale in scales:
+            if scale == "paper" or not get_scale(scale).paper_sized(task):
+                continue
+            if paper is None:
+                print(f"note: {task}/{agent} trains paper-sized epochs at {scale}; its cost comes from the paper "
+                      "row (add paper to --scales to count it in the summary)", flush=True)
+                continue
+            epochs = get_scale(scale).epochs_for(task)
+            derived.append({**paper, "scale": scale, "epochs": epochs,
+                            "seconds_per_run": round(epochs * paper["seconds_per_epoch"] + boot, 1)})
+    return rows, derived
+
+
+def print_summary(rows: list[dict], scales: list[str]) -> None:
+    """Per scale: the figure grid's core-seconds from the rows (measured and derived)."""
+    for scale in scales:
         sel = [r for r in rows if r["scale"] == scale]
         if sel:
             total = sum(r["seconds_per_run"] * RUNS_IN_FIGURES.get((r["task"], r["agent"]), 0) for r in sel)
             n = sum(RUNS_IN_FIGURES.get((r["task"], r["agent"]), 0) for r in sel)
-            print(f"{scale}: figure grid ({n} of 255 runs measured) ~ {total:.0f} core-seconds, "
-                  f"~ {total / 2 / 60:.1f} min with 2 parallel jobs")
+            print(f"{scale}: figure grid ({n} of 255 runs measured or derived) ~ {total:.0f} core-seconds, "
+                  f"~ {total / 2 / 60:.1f} min with 2 parallel jobs (solo runs; batches cost less)")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--scales", default="smoke,quick,paper")
+    p.add_argument("--out", default="config/cost_table.csv")
+    p.add_argument("--pairs", default="", help="comma list task:agent (default: all nine)")
+    a = p.parse_args()
+    pairs = [tuple(x.split(":")) for x in a.pairs.split(",")] if a.pairs else PAIRS
+    rows, derived = measure_rows(pairs, a.scales.split(","))
+    print_summary(rows + derived, a.scales.split(","))
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("w", newline="") as f:

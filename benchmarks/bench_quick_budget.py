@@ -1,5 +1,6 @@
 """How many paper epochs the grid panels need before the claims report tells AD from vanilla,
-and what a `quick` scale built on paper-size epochs would cost for the grid runs alone.
+and what training every grid panel that far would cost (why `quick` trains only Fig. 4a's
+GridDoorKey15 runs at paper-size epochs, 12 of them).
 
 Reads the committed paper-scale runs (``results/paper/runs``, through the workflow's own
 aggregation), cuts every curve after its first k epochs and evaluates the claims report's

@@ -54,6 +54,8 @@ def test_quick_trains_griddoorkey15_at_the_papers_epoch_size():
     small = loop_config("griddoorkey25", "quick")
     assert (small.cycles, small.grad_steps_per_episode, small.test_episodes) == (1, 8, 4)
     assert all(get_scale("early").paper_sized(t) for t in PAPER_EPOCHS)
+    for s in SCALES.values():  # a misspelt task name would silently do nothing
+        assert set(s.paper_epoch_tasks) <= set(PAPER_EPOCHS), s.name
     assert not any(get_scale("smoke").paper_sized(t) for t in PAPER_EPOCHS)
 
 

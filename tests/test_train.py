@@ -595,13 +595,25 @@ def test_committed_runs_keep_their_identity():
         assert train.identity(args, spec) == info["identity"], path
 
 
+COMMITTED_CPU_KERNELS = "AVX512"
+"""torch's CPU capability (torch.backends.cpu.get_cpu_capability) where the committed runs trained."""
+
+
 def test_this_code_reproduces_a_committed_paper_epoch(tmp_path):
     """The first paper-scale epoch of a committed run (GridDoorKey15 ADAE, seed 11: 800 episodes,
     32,000 gradient steps, 120 test episodes, about a minute) comes out of this code with every
     column equal, losses and adaptive-exploration rates included (wall_s aside). Any change that
     moves the numbers of the committed results fails here first. (quick's GridDoorKey15 runs are
     those runs' first 12 epochs; all 15 were measured identical with the 12 committed rows.)"""
+    import torch
+
     committed = Path(__file__).resolve().parents[1] / "results/paper/runs/griddoorkey15-dqn/eta0.75-tau0.3/seed11"
+    recorded = json.loads((committed / "run.json").read_text())["versions"]["torch"]
+    # float results are bit-stable for one torch build on one CPU kernel family only; the
+    # committed runs were trained with torch's AVX512 kernels
+    if torch.backends.cpu.get_cpu_capability() != COMMITTED_CPU_KERNELS or torch.__version__ != recorded:
+        pytest.skip(f"bit-reproduction needs torch {recorded} on {COMMITTED_CPU_KERNELS} kernels; here torch "
+                    f"{torch.__version__} on {torch.backends.cpu.get_cpu_capability()}")
     out = tmp_path / "run"
     assert main(["train", "--task", "griddoorkey15", "--agent", "dqn", "--eta", "0.75", "--tau", "0.3",
                  "--seed", "11", "--scale", "quick", "--epochs", "1", "--out", str(out)]) == 0

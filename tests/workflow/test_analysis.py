@@ -71,6 +71,9 @@ def test_partial_mode_annotates_seed_counts(tree, spec, tmp_path):
     plot.plot_panel(spec, "fig4a", pd.read_csv(csv), plot.Style("bootstrap95", 3, 3, 1000, 0, "smoke"), {}, out)
     assert all(p.stat().st_size > 1000 for p in out)
     assert "seeds 11 (1 of 3 configured)" in plot.provenance(tidy[tidy.variant == "ad"], st)
+    assert "epochs)" not in plot.provenance(tidy, st)  # smoke trains no task at the paper's epoch size
+    quick = plot.provenance(tidy, plot.Style("minmax", 5, 3, 1000, 0, "quick"))
+    assert quick.startswith("scale quick (griddoorkey15: the paper's epochs), seeds 11, 22, 33")
 
 
 def test_curve_band_and_smoothing():
@@ -129,6 +132,10 @@ def test_stats_and_claims_end_to_end(tree, spec):
     text = claims_mod.to_markdown(cl, "smoke", 5, dict(final_epochs=5, bootstrap_samples=2000, min_effect=0.05,
                                                         equivalence_margin=0.1))
     assert text.count("\n## C") == 10
+    assert claims_mod.SCALE_CAVEATS["smoke"] in text  # each small scale says what its verdicts can mean
+    cfg = dict(final_epochs=5, bootstrap_samples=2000, min_effect=0.05, equivalence_margin=0.1)
+    assert "first 12 epochs" in claims_mod.to_markdown(cl, "quick", 5, cfg)
+    assert not any(c in claims_mod.to_markdown(cl, "paper", 5, cfg) for c in claims_mod.SCALE_CAVEATS.values())
     # the release's demonstrating "vanilla" is named wherever AD is compared with vanilla
     c1 = text[text.index("## C1:"):text.index("## C2:")]
     assert "so its grid 'vanilla' ran our AD setting" in c1

@@ -107,6 +107,33 @@ def test_no_a2_on_path_stops_before_any_job(workdir):
     assert "no `a2` is on PATH" in proc.stderr and ". .venv/bin/activate" in proc.stderr
     assert "(ceiling)" in proc.stderr and "command not found" not in proc.stderr + proc.stdout
     assert not (workdir / "results" / "smoke" / "ceiling").exists()
+    cmd[cmd.index("ceilings")] = "fig4a"  # the train rules call it too (found from their shell commands)
+    proc = subprocess.run(cmd, cwd=workdir, env={**os.environ, "PATH": path, "MPLBACKEND": "Agg"},
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode != 0 and "4 rule(s) of this run call the `a2` command (ceiling, train_" in proc.stderr
+    assert not (workdir / "results" / "smoke" / "runs").exists()
+
+
+def test_finished_runs_of_older_budgets_stop_the_plan(workdir):
+    """A finished quick run trained before quick's budgets changed (GridDoorKey15 then had 1
+    cycle per epoch) must not be drawn as a run of today's quick: the plan stops and names it."""
+    import json
+
+    from a2.config import loop_config, to_dict
+
+    run = figspec.Run("griddoorkey15", "dqn", "0.75", "none", 11)
+    d = workdir / run.dir("quick")
+    d.mkdir(parents=True)
+    (d / "progress.csv").write_text("epoch,test_success\n1,0.0\n")
+    old = {**to_dict(loop_config("griddoorkey15", "quick", 0.75)), "cycles": 1, "grad_steps_per_episode": 8}
+    (d / "run.json").write_text(json.dumps({"loop": old}))
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick", check=False)
+    assert proc.returncode != 0
+    err = proc.stdout + proc.stderr
+    assert "1 finished run(s) of scale=quick were trained with other loop settings" in err
+    assert f"{run.dir('quick')} differs in cycles, grad_steps_per_episode" in err and f"rm -r {run.dir('quick')}" in err
+    (d / "run.json").write_text(json.dumps({"loop": to_dict(loop_config("griddoorkey15", "quick", 0.75))}))
+    assert "14 training runs planned" in snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick").stdout
 
 
 def test_bad_config_value_stops_before_any_job(workdir):

@@ -1,6 +1,8 @@
 # Shared set-up: config validation, the figure declaration, the run grid and
 # the helpers every rule file uses. Included first by the top-level Snakefile.
 
+import math
+import re
 import shutil
 import sys
 from pathlib import Path
@@ -61,6 +63,14 @@ SPEC = figspec.load(Path(workflow.basedir) / "config" / "figures.yaml")
 FIGURES = SPEC.figure_ids()
 PANELS = [p.id for p in SPEC.panels]
 RUNS = SPEC.runs(SEEDS)
+_STALE = figspec.stale_runs(RUNS, SCALE)
+if _STALE:
+    _dirs = [r.dir(SCALE) for r, _ in _STALE]
+    raise ValueError(
+        f"{len(_STALE)} finished run(s) of scale={SCALE} were trained with other loop settings than "
+        f"this scale has now (e.g. {_dirs[0]} differs in {', '.join(_STALE[0][1])}), so they cannot be "
+        f"drawn as its runs. Delete or move them aside and rerun, which trains them anew:\n  rm -r "
+        + " ".join(_dirs[:3]) + (f" ... ({len(_dirs)} in all)" if len(_dirs) > 3 else ""))
 COST_TABLE_PATH = Path(workflow.basedir) / "config" / "cost_table.csv"
 COST_TABLE = figspec.read_cost_table(COST_TABLE_PATH)
 HAVE_LATEXMK = shutil.which("latexmk") is not None
@@ -126,10 +136,6 @@ def _announce_after_dry_run():
         _announce()
 
 
-A2_COMMAND_RULES = ("ceiling", "render")
-"""Rules besides the train rules whose shell command is the ``a2`` command."""
-
-
 def _check_a2_command():
     """Stop before the first job when a job of this run calls ``a2`` and no ``a2`` is on PATH.
 
@@ -138,7 +144,7 @@ def _check_a2_command():
     not activated)."""
     if workflow.dag is None or shutil.which("a2") is not None:
         return
-    names = {g.name for g in TRAIN_GROUPS} | set(A2_COMMAND_RULES)
+    names = {rule.name for rule in workflow.rules if re.search(r"(^|[\s;&|(])a2\s", rule.shellcmd or "")}
     needs = sorted({job.rule.name for job in workflow.dag.needrun_jobs() if job.rule.name in names})
     if needs:
         print(f"[a2] error: {len(needs)} rule(s) of this run call the `a2` command ({', '.join(needs[:3])}"

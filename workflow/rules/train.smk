@@ -24,9 +24,13 @@ def _group_runtime(group):
 
 
 def _group_seconds(group):
-    """Estimated CPU seconds of a group (the cost table's solo runs summed; 0 where it has no row)."""
-    rows = [figspec.cost_row(COST_TABLE, r.task, r.agent, SCALE) for r in group.runs]
-    return int(sum((row or {}).get("seconds_per_run", 0.0) for row in rows))
+    """Estimated CPU seconds of a group: the cost table's solo runs summed, or, where the table
+    has no usable row, its runtime budget (so an unknown batch is taken for a long one)."""
+    rows = [figspec.cost_row(COST_TABLE, r.task, r.agent, SCALE) or {} for r in group.runs]
+    secs = [row.get("seconds_per_run", math.nan) for row in rows]
+    if any(not math.isfinite(x) for x in secs):
+        return 60 * _group_runtime(group)
+    return int(sum(secs))
 
 
 for _g in TRAIN_GROUPS:

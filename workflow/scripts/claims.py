@@ -286,6 +286,19 @@ def claim_verdict(verdicts: list[str]) -> str:
     return UNCLEAR
 
 
+SCALE_CAVEATS = {
+    "smoke": "The smoke scale trains a few episodes to test the pipeline; its verdicts say nothing about "
+             "learning, nor whether the paper is right.",
+    "quick": "The quick scale trains GridDoorKey15 (Fig. 4a) for the paper's first 12 epochs and every other "
+             "run at a tiny budget. Fig. 4a's verdicts say what 12 epochs show: AD is still rising there while "
+             "ADAE has converged, so checks of final success compare a rising curve with a plateau (C9 reads "
+             "the other way over the paper's 31 epochs). The other panels learn nothing at this budget.",
+    "early": "The early scale trains the paper's epoch but only the first few (2-5); its verdicts say what "
+             "early learning shows, not the paper's full curves.",
+}
+"""What a verdict at each small scale can and cannot say (the paper scale needs no caveat)."""
+
+
 def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str:
     out = [f"# Claims of the paper, checked at the `{scale}` scale", "",
            f"Seeds per curve: {n_seeds}; a check computed from fewer says so in its note, and a claim "
@@ -300,8 +313,7 @@ def to_markdown(claims: list[Claim], scale: str, n_seeds: int, cfg: dict) -> str
            f"when its whole CI is above it. Checks where no compared curve reaches {cfg['min_effect']:g} "
            "cannot tell (nothing learned). A claim is supported when at least half of its checks support "
            "and none contradicts, contradicted in the mirror case, and undecided otherwise.", "",
-           "Small scales (smoke, quick) train far less than the paper; their verdicts say what this "
-           "budget shows, not whether the paper is right.", "",
+           *([SCALE_CAVEATS[scale], ""] if scale in SCALE_CAVEATS else []),
            "## Summary", "", "| claim | statement | verdict | checks (supports / contradicts / cannot tell) |",
            "|---|---|---|---|"]
     for c in claims:

@@ -8,6 +8,7 @@ tests, so that the figure declaration is interpreted in exactly one place.
 from __future__ import annotations
 
 import csv
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -322,6 +323,31 @@ def read_cost_table(path: str | Path) -> dict[tuple[str, str, str], dict[str, fl
             except (KeyError, ValueError):
                 continue
     return table
+
+
+def stale_runs(runs: Iterable[Run], scale: str, root: Path = Path(".")) -> list[tuple[Run, list[str]]]:
+    """Finished runs whose run.json records other loop settings than ``scale`` gives now, with
+    the fields that differ (e.g. a ``quick`` run trained before its budgets changed). The
+    workflow skips finished runs, so these would otherwise be drawn as runs of this scale.
+    Runs whose run.json records no ``loop`` (written by hand or by other tools) are not judged."""
+    from a2.config import loop_config, to_dict
+
+    out = []
+    for r in runs:
+        info_path = root / r.dir(scale) / "run.json"
+        if not (root / r.progress(scale)).exists() or not info_path.exists():
+            continue
+        try:
+            got = json.loads(info_path.read_text()).get("loop")
+        except (OSError, ValueError, AttributeError):
+            continue
+        if not isinstance(got, dict):
+            continue
+        want = to_dict(loop_config(r.task, scale, float(r.eta), None if r.tau == "none" else float(r.tau)))
+        diff = [k for k in sorted(set(got) | set(want)) if got.get(k) != want.get(k)]
+        if diff:
+            out.append((r, diff))
+    return out
 
 
 def cost_row(table: dict, task: str, agent: str, scale: str) -> dict[str, float] | None:

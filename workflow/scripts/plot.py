@@ -203,7 +203,12 @@ def provenance(data: pd.DataFrame, st: Style) -> str:
     seeds = sorted({int(s) for s in data["seed"]}) if len(data) else []
     epochs = int(data["epoch"].max()) if len(data) else 0
     short = f" ({len(seeds)} of {st.n_seeds} configured)" if len(seeds) < st.n_seeds else ""
-    return (f"scale {st.scale}, seeds {', '.join(map(str, seeds)) or 'none'}{short}, "
+    from a2.config import SCALES
+
+    # a scale that trains some tasks at the paper's epoch size (quick: GridDoorKey15) says which
+    sized = sorted(set(data["task"]) & set(SCALES[st.scale].paper_epoch_tasks)) if st.scale in SCALES else []
+    sized_note = f" ({', '.join(sized)}: the paper's epochs)" if sized else ""
+    return (f"scale {st.scale}{sized_note}, seeds {', '.join(map(str, seeds)) or 'none'}{short}, "
             f"up to {epochs} epochs")
 
 
