@@ -33,6 +33,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
+import figspec  # noqa: E402  (the workflow's reading of the cost table)
+
 torch.set_num_threads(1)
 
 PAIRS = [("griddoorkey15", "dqn"), ("griddoorkey25", "dqn"), ("griddoorkey35", "dqn"),
@@ -88,12 +91,12 @@ def measure(task: str, agent: str, scale_name: str) -> tuple[int, float]:
     return cfg.epochs, cfg.cycles * t_cycle + (1 + n) * cfg.test_episodes * t_test_ep
 
 
-def measure_rows(pairs, scales: list[str]) -> tuple[list[dict], list[dict]]:
-    """Measured cost-table rows, and the rows the workflow derives from the paper rows for
-    paper-sized epochs (``Scale.paper_sized``; reported in the summary, never written)."""
+def measure_rows(pairs, scales: list[str]) -> list[dict]:
+    """Measured cost-table rows; pairs whose epochs at a scale are the paper's get none there
+    (``Scale.paper_sized``): the workflow derives those from the paper row (figspec.cost_row)."""
     from a2.config import get_scale
 
-    rows, derived = [], []
+    rows = []
     for task, agent in pairs:
         try:
             boot = startup_seconds(task)
@@ -102,32 +105,30 @@ def measure_rows(pairs, scales: list[str]) -> tuple[list[dict], list[dict]]:
             continue
         for scale in scales:
             if scale != "paper" and get_scale(scale).paper_sized(task):
-                continue  # the workflow derives it from the paper row (figspec.cost_row)
+                continue
             epochs, spe = measure(task, agent, scale)
             rows.append({"task": task, "agent": agent, "scale": scale, "epochs": epochs,
                          "seconds_per_epoch": round(spe, 3), "seconds_per_run": round(epochs * spe + boot, 1)})
             print(rows[-1], f"(start-up {boot:.1f} s)", flush=True)
-        paper = next((r for r in rows if (r["task"], r["agent"], r["scale"]) == (task, agent, "paper")), None)
-        for scale in scales:
-            if scale == "paper" or not get_scale(scale).paper_sized(task):
-                continue
-            if paper is None:
-                print(f"note: {task}/{agent} trains paper-sized epochs at {scale}; its cost comes from the paper "
-                      "row (add paper to --scales to count it in the summary)", flush=True)
-                continue
-            epochs = get_scale(scale).epochs_for(task)
-            derived.append({**paper, "scale": scale, "epochs": epochs,
-                            "seconds_per_run": round(epochs * paper["seconds_per_epoch"] + boot, 1)})
-    return rows, derived
+    return rows
 
 
-def print_summary(rows: list[dict], scales: list[str]) -> None:
-    """Per scale: the figure grid's core-seconds from the rows (measured and derived)."""
+def print_summary(rows: list[dict], pairs, scales: list[str]) -> None:
+    """Per scale: the figure grid's core-seconds, each pair's row read as the workflow reads it
+    (figspec.cost_row: measured, or derived from the paper row for paper-sized epochs)."""
+    table = {(r["task"], r["agent"], r["scale"]): r for r in rows}
     for scale in scales:
-        sel = [r for r in rows if r["scale"] == scale]
-        if sel:
-            total = sum(r["seconds_per_run"] * RUNS_IN_FIGURES.get((r["task"], r["agent"]), 0) for r in sel)
-            n = sum(RUNS_IN_FIGURES.get((r["task"], r["agent"]), 0) for r in sel)
+        total, n = 0.0, 0
+        for task, agent in pairs:
+            row = figspec.cost_row(table, task, agent, scale)
+            if row is None:
+                if (task, agent, scale) not in table and (task, agent, "paper") not in table:
+                    print(f"note: {task}/{agent} at {scale}: no row (paper-sized epochs come from the paper row; "
+                          "add paper to --scales to count them)", flush=True)
+                continue
+            total += row["seconds_per_run"] * RUNS_IN_FIGURES.get((task, agent), 0)
+            n += RUNS_IN_FIGURES.get((task, agent), 0)
+        if n:
             print(f"{scale}: figure grid ({n} of 255 runs measured or derived) ~ {total:.0f} core-seconds, "
                   f"~ {total / 2 / 60:.1f} min with 2 parallel jobs (solo runs; batches cost less)")
 
@@ -139,8 +140,8 @@ def main() -> None:
     p.add_argument("--pairs", default="", help="comma list task:agent (default: all nine)")
     a = p.parse_args()
     pairs = [tuple(x.split(":")) for x in a.pairs.split(",")] if a.pairs else PAIRS
-    rows, derived = measure_rows(pairs, a.scales.split(","))
-    print_summary(rows + derived, a.scales.split(","))
+    rows = measure_rows(pairs, a.scales.split(","))
+    print_summary(rows, pairs, a.scales.split(","))
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("w", newline="") as f:

@@ -23,7 +23,7 @@ def test_bench_cost_writes_the_cost_table(tmp_path):
     out = tmp_path / "cost.csv"
     text = run("bench_cost.py", "--scales", "smoke,quick", "--pairs", "griddoorkey15:dqn,pointreach:sac",
                "--out", str(out))
-    assert "note: griddoorkey15/dqn trains paper-sized epochs at quick" in text
+    assert "note: griddoorkey15/dqn at quick: no row (paper-sized epochs come from the paper row" in text
     rows = list(csv.DictReader(out.open()))
     # GridDoorKey15's quick epochs are the paper's: no row of their own (derived from the paper row)
     assert [(r["task"], r["agent"], r["scale"]) for r in rows] == [

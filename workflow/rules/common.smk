@@ -63,7 +63,7 @@ SPEC = figspec.load(Path(workflow.basedir) / "config" / "figures.yaml")
 FIGURES = SPEC.figure_ids()
 PANELS = [p.id for p in SPEC.panels]
 RUNS = SPEC.runs(SEEDS)
-_STALE = figspec.stale_runs(RUNS, SCALE)
+_STALE = figspec.stale_runs(RUNS, SCALE) if workflow.is_main_process else []  # jobs need not re-read
 if _STALE:
     _dirs = [r.dir(SCALE) for r, _ in _STALE]
     raise ValueError(
