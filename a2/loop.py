@@ -12,8 +12,13 @@ HER-stored, the normalisers updated and ``grad_steps_per_episode`` gradient step
 The last ``int(eta * J)`` episodes of each cycle are demonstrated (``a2.demo``). After
 every epoch: K test episodes on the final goal without demonstrations
 (``test_success``) and, for every subgoal i, K episodes guided by ``[0..i]``
-(``demo_success_i``, success = subgoal i achieved at the last step); the latter feed
-adaptive exploration (Eq. 4).
+(``demo_success_i``); the latter feed adaptive exploration (Eq. 4).
+
+Test success, two rules (``docs/method.md`` section 9), both recorded every epoch: ours,
+the episode's goal achieved at its last step (``test_success``, ``demo_success_i``), and
+the 2021 release's, the goal held on at least a few steps anywhere in the episode
+(``release_test_success``, ``release_demo_success_i``; how many per agent family:
+``Agent.release_min_hold``). ``success_rule`` names the one whose guided rates feed AE.
 
 Lockstep: all runs play their episode j of a cycle at the same time, one stacked
 forward per env step; a run whose episode has ended (the grid's goal cell) simply
@@ -41,6 +46,10 @@ from a2.config import LoopConfig
 from a2.demo import EpisodeRecorder
 from a2.explore import AdaptiveExploration
 
+SUCCESS_RULES = ("last_step", "release")
+"""Test-success rules: ``last_step`` (ours: the goal achieved at the episode's last step) and
+``release`` (the 2021 release's: the goal held on ``Agent.release_min_hold`` steps or more)."""
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -57,8 +66,27 @@ class RunSpec:
 @dataclass
 class EpisodeResult:
     success: bool
+    """Our rule: the episode's last goal achieved at its last step."""
     steps: int
     final_index: int
+    hold_steps: int = 0
+    """Steps on which the episode's last goal was achieved while it was the active goal (the
+    release's success rules count these)."""
+
+
+@dataclass
+class TestRates:
+    """One epoch's test success of every run, by both rules: ``final`` ``(R,)`` without
+    demonstrations, ``guided`` ``(R, N)`` guided by [0..i]; ``release_*`` by the release's rule."""
+
+    final: np.ndarray
+    guided: np.ndarray
+    release_final: np.ndarray
+    release_guided: np.ndarray
+
+    def guided_by(self, rule: str) -> np.ndarray:
+        """The guided rates of ``rule`` (what adaptive exploration is fed)."""
+        return self.release_guided if rule == "release" else self.guided
 
 
 class Run:
@@ -91,7 +119,7 @@ class _Episode:
         self.obs, info = run.env.reset(seed=int(seed), options={"goal_index": self.j})
         self.info = info
         self.rec = EpisodeRecorder(self.obs, info["subgoal_goals"]) if train else None
-        self.steps = 0
+        self.steps = self.hold_steps = 0
 
     def step(self, action) -> bool:
         """Apply ``action``; True once the episode has ended."""
@@ -101,6 +129,9 @@ class _Episode:
         if self.train:
             self.rec.step(action, self.obs, self.info["subgoal_goals"])
             run.env_steps += 1
+        if self.j == self.last and float(reward) == 0.0:
+            # before any switch: the step that reaches an earlier subgoal is scored against it
+            self.hold_steps += 1
         if self.guided and self.j < self.last and float(reward) == 0.0:
             if self.train:
                 self.rec.switch(self.j)
@@ -117,7 +148,7 @@ class _Episode:
             for seg in self.rec.segments(last_label=self.j):
                 run.buffer.store_segment(seg, run.u.compute_reward, run.cfg.her_k, run.rng)
             agent.update_normalizers(r, np.stack(self.rec.obs), np.stack(self.rec.ag))
-        return EpisodeResult(success, self.steps, self.j)
+        return EpisodeResult(success, self.steps, self.j, self.hold_steps)
 
 
 def flush_denormals() -> bool:
@@ -162,12 +193,16 @@ class Trainer:
     """R runs of one task and one agent trained in lockstep (R = 1: a solo run).
 
     Building one switches denormal flushing on for the calling thread (``flush_denormals``) and
-    warns when torch's other threads were started before that and do not flush."""
+    warns when torch's other threads were started before that and do not flush.
+    ``success_rule`` (one of ``SUCCESS_RULES``): whose guided test rates feed AE."""
 
     def __init__(self, envs: Sequence, agent_name: str, agent_cfg, loop_cfg: LoopConfig,
-                 runs: Sequence[RunSpec], device: str = "cpu") -> None:
+                 runs: Sequence[RunSpec], device: str = "cpu", success_rule: str = "last_step") -> None:
         if len(envs) != len(runs) or not runs:
             raise ValueError("a batch needs one env per run and at least one run")
+        if success_rule not in SUCCESS_RULES:
+            raise ValueError(f"unknown success rule {success_rule!r}; choose one of: {', '.join(SUCCESS_RULES)}")
+        self.success_rule = success_rule
         if flush_denormals() and not intra_op_threads_flush():
             warnings.warn("torch's intra-op threads do not flush subnormal floats to zero (they were started "
                           "before flushing was switched on), so training may slow down as units die: call "
@@ -187,9 +222,10 @@ class Trainer:
 
     @classmethod
     def solo(cls, env, agent_name: str, agent_cfg, loop_cfg: LoopConfig, seed: int,
-             device: str = "cpu") -> "Trainer":
+             device: str = "cpu", success_rule: str = "last_step") -> "Trainer":
         """One run, its variant taken from ``loop_cfg`` (eta, tau)."""
-        return cls([env], agent_name, agent_cfg, loop_cfg, [RunSpec(int(seed), loop_cfg.eta, loop_cfg.tau)], device)
+        return cls([env], agent_name, agent_cfg, loop_cfg, [RunSpec(int(seed), loop_cfg.eta, loop_cfg.tau)], device,
+                   success_rule)
 
     # ------------------------------------------------------------------ episodes
     def rollout(self, idx: Sequence[int], seeds: Sequence[int], guide: Sequence[int | None], explore: bool,
@@ -234,21 +270,22 @@ class Trainer:
             buf.sample_into({k: v[r] for k, v in out.items()}, B, run.rng)
         return out
 
-    def test(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per run: final-goal success without demos ``(R,)``; demo-guided success ``(R, N)``."""
+    def test(self) -> TestRates:
+        """Per run, by both rules: final-goal success without demos; demo-guided success per subgoal."""
         K, R, N = self.cfg.test_episodes, len(self.runs), self.n_sub
         if K == 0:
-            return np.full(R, np.nan), np.full((R, N), np.nan)
+            return TestRates(np.full(R, np.nan), np.full((R, N), np.nan), np.full(R, np.nan), np.full((R, N), np.nan))
         seeds = [np.random.default_rng([run.seed, 7919, run.epoch]).integers(2**31 - 1, size=(N + 1, K))
                  for run in self.runs]
-        wins = np.zeros((R, N + 1))
+        wins, release_wins = np.zeros((R, N + 1)), np.zeros((R, N + 1))
         for slot in range(N + 1):
             guide = [None if slot == 0 else slot - 1] * R
             for k in range(K):
                 res = self.rollout(range(R), [s[slot, k] for s in seeds], guide, False, False)
                 wins[:, slot] += [x.success for x in res]
-        rates = wins / K
-        return rates[:, 0], rates[:, 1:]
+                release_wins[:, slot] += [self.agent.release_success(x.hold_steps, slot > 0) for x in res]
+        rates, release = wins / K, release_wins / K
+        return TestRates(rates[:, 0], rates[:, 1:], release[:, 0], release[:, 1:])
 
     # ------------------------------------------------------------------ epochs
     def run_epoch(self, on_cycle: Callable[[int], None] | None = None) -> list[dict[str, Any]]:
@@ -264,21 +301,21 @@ class Trainer:
                 on_cycle(cycle + 1)
         for run in self.runs:
             run.epoch += 1
-        final, demo = self.test()
+        rates = self.test()
         elapsed = time.perf_counter() - t0
         rows = []
         for r, run in enumerate(self.runs):
-            run.ae.update(demo[r])
+            run.ae.update(rates.guided_by(self.success_rule)[r])
             run.wall_s += elapsed
-            rows.append(self._row(r, run, float(final[r]), demo[r]))
+            rows.append(self._row(r, run, rates))
             run.rows.append(rows[-1])
         return rows
 
-    def _row(self, r: int, run: Run, final: float, demo: np.ndarray) -> dict[str, Any]:
+    def _row(self, r: int, run: Run, rates: TestRates) -> dict[str, Any]:
         row: dict[str, Any] = {"epoch": run.epoch, "env_steps": run.env_steps,
                                "grad_steps": run.grad_steps, "wall_s": round(run.wall_s, 3),
-                               "test_success": final}
-        row.update({f"demo_success_{i}": float(demo[i]) for i in range(self.n_sub)})
+                               "test_success": float(rates.final[r])}
+        row.update({f"demo_success_{i}": float(rates.guided[r, i]) for i in range(self.n_sub)})
         S = run.ae.reported_S()
         row.update({f"ae_rate_{i}": float(S[i]) for i in range(self.n_sub)})
         for name, vec in run.ae.params(run.env_steps).items():
@@ -287,6 +324,9 @@ class Trainer:
             row[k] = run.loss_sum[k] / run.loss_n[k] if run.loss_n.get(k) else float("nan")
         row.update(self.agent.epoch_columns(r))
         row["buffer_size"] = len(run.buffer)
+        # the release's rule last, so that the columns of runs trained before it keep their order
+        row["release_test_success"] = float(rates.release_final[r])
+        row.update({f"release_demo_success_{i}": float(rates.release_guided[r, i]) for i in range(self.n_sub)})
         return row
 
     def done(self) -> bool:

@@ -52,6 +52,10 @@ progress.csv columns (one row per epoch, N = number of subgoals, i = 0..N-1):
     loss_actor       DDPG / SAC: mean actor loss (SAC: over its delayed steps)
     alpha            SAC: entropy temperature at the end of the epoch
     buffer_size      transitions in the replay buffer
+    release_test_success, release_demo_success_i
+                     the same tests scored by the 2021 release's rule: the goal held on at least
+                     1 (DQN) or 3 (DDPG, SAC; 4 in guided tests) steps of the episode
+                     (docs/method.md section 9); run.json's success_rule names the rule AE used
 """
 
 from __future__ import annotations
@@ -109,6 +113,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
     p.add_argument("--epochs", type=int, default=None,
                    help="override the scale's number of epochs (short trials and tests)")
+    p.add_argument("--substeps", type=int, default=None,
+                   help="robot tasks: physics steps of 2 ms per env step, 20 (default: 0.04 s) or 100 "
+                        "(the 2021 release's 0.2 s); recorded in run.json")
     p.add_argument("--keep-checkpoint", action="store_true",
                    help="keep each run's checkpoint.pt after it has finished")
     p.add_argument("--restart", action="store_true",
@@ -150,6 +157,7 @@ def validate(args: argparse.Namespace) -> None:
         raise UsageError(f"--epochs must be at least 1, got {args.epochs}")
     if args.threads < 1:
         raise UsageError(f"--threads must be at least 1, got {args.threads}")
+    check_substeps(args)
     chosen = [f for f, v in (("--seed", args.seed), ("--seeds", args.seeds), ("--run", args.run)) if v is not None]
     if len(chosen) > 1:
         raise UsageError(f"{' and '.join(chosen)} cannot be combined; give one run (--seed), "
@@ -157,6 +165,20 @@ def validate(args: argparse.Namespace) -> None:
     if args.run is not None and (args.eta != 0.0 or args.tau is not None):
         raise UsageError("with --run, give eta and tau inside each --run (eta=E,tau=T,seed=N), "
                          "not as --eta/--tau")
+
+
+def check_substeps(args: argparse.Namespace) -> None:
+    """--substeps: robot tasks only, a whole number >= 1."""
+    from a2.envs import TASKS
+
+    n = getattr(args, "substeps", None)
+    if n is None:
+        return
+    if TASKS[args.task].kind != "robot":
+        raise UsageError(f"--substeps sets the control period of the robot tasks; {args.task} has none, "
+                         "leave it out")
+    if n < 1:
+        raise UsageError(f"--substeps must be at least 1, got {n} (20: ours, 100: the 2021 release's)")
 
 
 SEED_MAX = 2**32 - 1
@@ -239,10 +261,20 @@ def resolve_device(name: str) -> str:
     return name
 
 
-def make_env(task: str):
+def task_options(args: argparse.Namespace) -> dict[str, Any]:
+    """Keyword arguments of the task's env that differ from its defaults (``--substeps``)."""
+    n = getattr(args, "substeps", None)
+    if n is None:
+        return {}
+    from a2.envs.robot.base import RobotGoalEnv
+
+    return {} if n == RobotGoalEnv.n_substeps else {"n_substeps": int(n)}
+
+
+def make_env(task: str, **options: Any):
     from a2.envs import make
 
-    return make(task)
+    return make(task, **options)
 
 
 # ---------------------------------------------------------------------------- records
@@ -258,8 +290,13 @@ def run_loop_config(args: argparse.Namespace, spec):
 def identity(args: argparse.Namespace, spec) -> dict[str, Any]:
     """Everything that defines a run's results (compared on resume); batch-independent."""
     from a2.config import agent_config, get_scale, to_dict
+    from a2.envs import task_spec
 
     scale = get_scale(args.scale)
+    # settings added after runs were committed enter only where they differ from their
+    # default, so that those runs keep their identity (and resume and are skipped as before)
+    later = {"task_options": task_options(args), "success_rule": task_spec(args.task).success_rule}
+    later = {k: v for k, v in later.items() if v not in ({}, "last_step")}
     return {
         "task": args.task, "agent": args.agent, "eta": spec.eta, "tau": spec.tau,
         "seed": spec.seed, "scale": args.scale,
@@ -269,6 +306,7 @@ def identity(args: argparse.Namespace, spec) -> dict[str, Any]:
                           if k not in ("epochs", "note", "paper_epoch_tasks")},
         "loop": to_dict(run_loop_config(args, spec)),
         "agent_config": to_dict(agent_config(args.agent)),
+        **later,
     }
 
 
@@ -391,10 +429,13 @@ def fmt(v: Any) -> str:
 
 
 def rows_to_csv(rows: list[dict[str, Any]]) -> str:
+    """The rows as CSV; its columns: every row's, in order of first appearance (a run resumed
+    from a checkpoint written by older code has early rows without the newer columns, which
+    stay empty there)."""
     buf = io.StringIO()
     if rows:
         w = csv.writer(buf, lineterminator="\n")
-        cols = list(rows[0])
+        cols = list(dict.fromkeys(c for r in rows for c in r))
         w.writerow(cols)
         for r in rows:
             w.writerow([fmt(r.get(c, float("nan"))) for c in cols])
@@ -774,8 +815,11 @@ def build_trainer(args: argparse.Namespace, todo: list[RunFolder], device: str):
     from a2.loop import Trainer
 
     loop_cfg = run_loop_config(args, todo[0].spec)
-    envs = [make_env(args.task) for _ in todo]
-    trainer = Trainer(envs, args.agent, agent_config(args.agent), loop_cfg, [f.spec for f in todo], device)
+    from a2.envs import task_spec
+
+    envs = [make_env(args.task, **task_options(args)) for _ in todo]
+    trainer = Trainer(envs, args.agent, agent_config(args.agent), loop_cfg, [f.spec for f in todo], device,
+                      success_rule=task_spec(args.task).success_rule)
     return trainer, loop_cfg
 
 
@@ -813,7 +857,10 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
                 "max_episode_steps": int(u.max_episode_steps),
                 "obs_dim": int(np.prod(u.observation_space["observation"].shape)),
                 "goal_dim": int(np.prod(u.observation_space["desired_goal"].shape)),
-                "action_space": repr(trainer.runs[0].env.action_space)},
+                "action_space": repr(trainer.runs[0].env.action_space),
+                **({"n_substeps": int(u.n_substeps), "control_period_s": float(u.control_period)}
+                   if hasattr(u, "control_period") else {})},
+        "success_rule": trainer.success_rule,
         "device": device, "threads": int(args.threads),
         "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
         "versions": versions(), "git_commit": here["git_commit"], "git_dirty": here["git_dirty"],

@@ -16,6 +16,7 @@ from a2.loop import Trainer
 torch.set_num_threads(1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("agent,env,eta,tau,epochs", [
     ("dqn", PointGridEnv, 0.5, 0.3, 3),
     ("ddpg", PointReachEnv, 0.0, None, 1),
@@ -28,5 +29,5 @@ def test_agent_masters_tiny_goal_task(agent, env, eta, tau, epochs):
     while not tr.done():
         tr.run_epoch()
     tr.cfg = LoopConfig(test_episodes=100)
-    final = tr.test()[0][0]
+    final = tr.test().final[0]
     assert final >= 0.9, (agent, final, tr.runs[0].rows[-1])

@@ -70,6 +70,7 @@ def test_tests_do_not_touch_the_training_stream():
     assert tr.runs[0].rng.bit_generator.state == before
 
 
+@pytest.mark.slow
 def test_same_seed_same_rows_and_resume_is_exact():
     for agent in ["ddpg", "sac"]:
         a, b = make(agent), make(agent)
@@ -106,6 +107,7 @@ def train(agent, specs, envs=None):
     return tr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("agent", ["dqn", "ddpg", "sac"])
 def test_every_run_of_a_batch_equals_its_solo_run(agent):
     batch = train(agent, BATCH)
@@ -125,6 +127,7 @@ def test_runs_ending_early_do_not_stall_or_change_the_others():
     assert batch.runs[0].env_steps < batch.runs[1].env_steps
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("agent", ["dqn", "sac"])
 def test_a_run_saved_from_one_batch_resumes_exactly_in_another(agent):
     ref = train(agent, BATCH[:3])
@@ -175,6 +178,7 @@ print(intra_op_threads_flush(), sum("intra-op threads do not flush" in str(w.mes
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("when, expected", [("late", "False 1"), ("first", "True 0")])
 def test_worker_threads_flush_only_when_switched_before_they_start(when, expected):
     """Torch's intra-op threads copy the flush mode once, when they start: switched first, all
@@ -185,3 +189,87 @@ def test_worker_threads_flush_only_when_switched_before_they_start(when, expecte
                          cwd=Path(__file__).resolve().parent.parent)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split("\n")[-2] == expected
+
+
+# ---------------------------------------------------------------- the two test-success rules
+def _walk(ep, target, steps=None):
+    """Drive a PointReach episode toward ``target`` (until there, or for ``steps`` steps)."""
+    u = ep.run.u
+    for _ in range(steps if steps is not None else 50):
+        if steps is None and u.goal_achieved(ep.obs["achieved_goal"], target):
+            return
+        ep.step(np.clip((np.asarray(target) - ep.obs["achieved_goal"]) / 0.1, -1, 1))
+
+
+def test_hold_steps_count_only_steps_on_the_last_goal_once_it_is_active():
+    from a2.loop import _Episode
+
+    tr = make()
+    run = tr.runs[0]
+    run.env = run.u = PointReachEnv(max_episode_steps=60)
+    ep = _Episode(run, seed=5, guide_upto=1, train=False)
+    way, goal = (ep.info["subgoal_goals"][i].copy() for i in (0, 1))
+    _walk(ep, goal)            # on the final goal while the waypoint is active: not counted
+    _walk(ep, goal, steps=2)
+    assert ep.j == 0 and ep.hold_steps == 0
+    _walk(ep, way)             # reaches the waypoint: the guide switches to the final goal
+    assert ep.j == 1
+    _walk(ep, goal)            # the step that reaches the goal counts, then 2 more on it
+    _walk(ep, goal, steps=2)
+    assert ep.hold_steps == 3
+    _walk(ep, way)             # leaves: the last step misses the goal
+    res = ep.finish(tr.agent, 0)
+    assert res.hold_steps == 3 and not res.success
+
+
+def test_release_rule_per_agent_family():
+    """DDPG / SAC: ep_return + T > 2 (3 held steps; 4 in a guided test, whose last subgoal
+    costs -1 when first reached); DQN: the goal achieved on any step."""
+    from a2.agents import agent_class
+
+    for name in ("ddpg", "sac"):
+        cls = agent_class(name)
+        assert [cls.release_success(h, guided=False) for h in (0, 2, 3)] == [False, False, True]
+        assert [cls.release_success(h, guided=True) for h in (3, 4)] == [False, True]
+    dqn = agent_class("dqn")
+    assert [dqn.release_success(h, g) for h in (0, 1) for g in (False, True)] == [False, False, True, True]
+
+
+def test_both_rules_are_recorded_and_success_rule_chooses_what_feeds_ae():
+    a = make(tau=1.0)
+    b = Trainer.solo(PointReachEnv(max_episode_steps=6), "ddpg", agent_config("ddpg"),
+                     LoopConfig(eta=0.5, tau=1.0, epochs=3, cycles=2, episodes_per_cycle=4,
+                                grad_steps_per_episode=3, test_episodes=2), 3, success_rule="release")
+    ra, rb = a.run_epoch()[0], b.run_epoch()[0]
+    for row in (ra, rb):
+        for c in ("release_test_success", "release_demo_success_0", "release_demo_success_1"):
+            assert c in row
+    # tau_S = 1: the AE rate is the epoch's guided rate of the rule in use
+    assert [ra["ae_rate_0"], ra["ae_rate_1"]] == [ra["demo_success_0"], ra["demo_success_1"]]
+    assert [rb["ae_rate_0"], rb["ae_rate_1"]] == [rb["release_demo_success_0"], rb["release_demo_success_1"]]
+    with pytest.raises(ValueError, match="unknown success rule"):
+        Trainer.solo(PointReachEnv(), "ddpg", agent_config("ddpg"), LoopConfig(), 3, success_rule="best")
+
+
+def test_on_the_grid_both_rules_agree_on_the_final_goal_but_not_on_a_walked_through_key():
+    """GridDoorKey ends the episode on the green goal, so 'achieved at the last step' and the
+    release's 'achieved on some step' are one rule for the final goal (the committed grid
+    curves are the same by either); the scripted solver walks on over the key cell, so a
+    guided test of the key alone succeeds by the release's rule and not by ours."""
+    from a2.envs import make, make_solver
+    from a2.loop import _Episode
+
+    env = make("griddoorkey15")
+    tr = Trainer.solo(env, "dqn", agent_config("dqn"), LoopConfig(test_episodes=1), seed=3)
+    run, solver = tr.runs[0], make_solver("griddoorkey15", env)
+    finals, keys = [], []
+    for seed in range(20):
+        for guide, out in ((None, finals), (0, keys)):
+            ep = _Episode(run, seed, guide, train=False)
+            solver.reset()
+            while not ep.step(solver.act(ep.obs)):
+                pass
+            res = ep.finish(tr.agent, 0)
+            out.append((res.success, tr.agent.release_success(res.hold_steps, guide is not None)))
+    assert all(ours == release for ours, release in finals) and sum(o for o, _ in finals) >= 15
+    assert all(release and not ours for ours, release in keys)

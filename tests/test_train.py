@@ -43,6 +43,7 @@ def cli(*args):
 
 
 
+@pytest.mark.slow
 def test_train_with_several_threads_flushes_in_all_of_them(tmp_path):
     """`a2 train --threads 2` switches flushing on before torch starts its worker threads, so
     the Trainer's check finds every thread flushing and gives no warning."""
@@ -75,6 +76,8 @@ def test_train_with_several_threads_flushes_in_all_of_them(tmp_path):
     (["--task", "chestpush", "--agent", "sac", "--run", "eta=0.5"], "seed=N is missing"),
     (["--task", "chestpush", "--agent", "sac", "--run", "eta=0.5,sed=1"], "expected eta=E,tau=T,seed=N"),
     (["--task", "chestpush", "--agent", "sac", "--eta", "0.5", "--run", "seed=1"], "inside each --run"),
+    (["--task", "griddoorkey15", "--agent", "dqn", "--substeps", "100"], "--substeps sets the control period"),
+    (["--task", "chestpush", "--agent", "sac", "--substeps", "0"], "--substeps must be at least 1"),
 ])
 def test_bad_flags_fail_before_any_work(tmp_path, capsys, flags, msg):
     out = tmp_path / "run"
@@ -90,7 +93,7 @@ def test_outputs_finished_rerun_and_config_mismatch(tmp_path, capsys):
     assert [r["epoch"] for r in rows] == ["1", "2"]
     for col in ["env_steps", "grad_steps", "test_success", "demo_success_0", "demo_success_1",
                 "ae_rate_0", "ae_rate_1", "eps_0", "eps_1", "sigma_0", "sigma_1", "loss_critic",
-                "loss_actor"]:
+                "loss_actor", "release_test_success", "release_demo_success_0", "release_demo_success_1"]:
         assert col in rows[0]
     assert not (out / "progress.partial.csv").exists() and not (out / "checkpoint.pt").exists()
     assert not (out / "run.partial.json").exists()
@@ -98,6 +101,7 @@ def test_outputs_finished_rerun_and_config_mismatch(tmp_path, capsys):
     assert info["seed"] == 11 and info["scale"] == "smoke" and info["eta"] == 0.5 and info["tau"] == 0.3
     assert info["agent_config"]["gamma"] == 0.98 and info["loop"]["her_k"] == 4
     assert "torch" in info["versions"] and "git_commit" in info
+    assert info["success_rule"] == "last_step" and "success_rule" not in info["identity"]
     capsys.readouterr()
     assert main(["train", *BASE, "--out", str(out)]) == 0
     assert "already finished" in capsys.readouterr().out
@@ -114,6 +118,7 @@ def test_sac_alpha_column(tmp_path):
     assert float(r["alpha"]) > 0 and "std_scale_1" in r
 
 
+@pytest.mark.slow
 def test_determinism_and_resume_after_sigkill(tmp_path):
     flags = [*BASE, "--epochs", "15"]
     a, b = tmp_path / "a", tmp_path / "b"
@@ -187,6 +192,7 @@ def test_a_batch_reads_the_state_of_its_code_once(tmp_path, monkeypatch):
                                                                               "code_digest")}}] for i in infos)
 
 
+@pytest.mark.slow
 def test_batch_resume_after_sigkill_brings_runs_level_first(tmp_path):
     """A SIGKILL can fall between two runs' checkpoints: the rerun trains the runs that are
     behind alone up to the others, then all together, and every run ends as if never killed."""
@@ -358,6 +364,7 @@ def wait_for_epochs(partial, n, proc, timeout=120):
     raise AssertionError(f"{partial} did not reach {n} epochs")
 
 
+@pytest.mark.slow
 def test_folder_lock_and_ctrl_c(tmp_path):
     out = tmp_path / "run"
     flags = [*BASE, "--epochs", "400", "--out", str(out)]
@@ -394,6 +401,7 @@ def test_folder_lock_and_ctrl_c(tmp_path):
     assert first_line.startswith(f"a2 train: resuming 1 run(s) after epoch {saved}/400"), first_line
 
 
+@pytest.mark.slow
 def test_sigterm_and_sigint_in_a_background_job_stop_cleanly(tmp_path):
     """SIGTERM (kill, scancel) and SIGINT sent to a job a shell started with SIGINT ignored
     (``cmd &`` in a script) both end the command with the resume line, not a dead process."""
@@ -576,6 +584,30 @@ def test_code_digest_tells_two_uncommitted_states_of_one_commit_apart(tmp_path, 
              "code_digest": train.code_digest()}
     assert train.code_history(folder, 8, three) == [{"from_epoch": 0, **two}, {"from_epoch": 8, **three}]
     assert capsys.readouterr().err == ""
+
+
+def test_the_control_period_enters_the_identity_only_when_it_is_not_ours():
+    """--substeps 100 (the release's 0.2 s step) is another run; --substeps 20 is the default run."""
+    import a2.train as train
+    from a2.loop import RunSpec
+
+    spec = RunSpec(11, 0.75, 0.3)
+    ident = {n: train.identity(SimpleNamespace(task="chestpush", agent="ddpg", scale="early", epochs=None,
+                                               substeps=n), spec) for n in (None, 20, 100)}
+    assert ident[None] == ident[20] and "task_options" not in ident[None]
+    assert ident[100] == {**ident[None], "task_options": {"n_substeps": 100}}
+    env = train.make_env("chestpush", **train.task_options(SimpleNamespace(substeps=100)))
+    assert env.unwrapped.control_period == pytest.approx(0.2)
+    env.close()
+
+
+def test_rows_from_older_code_keep_every_newer_column():
+    """A run resumed from a checkpoint of older code: its early rows lack the newer columns."""
+    import a2.train as train
+
+    text = train.rows_to_csv([{"epoch": 1, "test_success": 0.0}, {"epoch": 2, "test_success": 0.5,
+                                                                    "release_test_success": 1.0}])
+    assert text.splitlines() == ["epoch,test_success,release_test_success", "1,0.0,", "2,0.5,1.0"]
 
 
 def test_committed_runs_keep_their_identity():

@@ -20,6 +20,8 @@ from a2.nets import NumpyStackedMLP, StackedMLP, adam, polyak_update
 class DQNAgent(Agent):
     name = "dqn"
     discrete = True
+    release_min_hold = (1, 1)
+    """The release's DQN tests count a success when the goal was achieved on any step."""
 
     def __init__(self, obs_dim: int, goal_dim: int, n_actions: int, cfg, seeds, device: str = "cpu") -> None:
         super().__init__(obs_dim, goal_dim, cfg, seeds, device, normalize=False)

@@ -33,6 +33,9 @@ class TaskSpec:
     """Discrete actions (DQN) or a [-1, 1] box (DDPG, SAC)."""
     subgoals: tuple[str, ...] = ()
     """Short names of the subgoals in order, the last one the final goal (legends, captions)."""
+    success_rule: str = "last_step"
+    """Test-success rule whose guided rates feed adaptive exploration (``a2.loop.SUCCESS_RULES``;
+    both rules are recorded in progress.csv either way)."""
 
 
 GRID_SUBGOALS = ("key", "door", "goal")

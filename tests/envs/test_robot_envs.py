@@ -262,3 +262,24 @@ def test_the_commanded_points_lead_is_observed(task_env):
     u = env.unwrapped
     np.testing.assert_allclose(obs["observation"][-3:], u._target - u.grip_pos, atol=1e-6)
     assert obs["observation"][-1] > 0.01  # the target leads upwards
+
+
+# ---------------------------------------------------------------- the control period
+@pytest.mark.parametrize("task", TASKS)
+def test_solver_succeeds_at_the_release_control_period(task):
+    """At 100 substeps (0.2 s a step, the 2021 release's period) every solver still wins;
+    ChestPush's used to stop pushing the door one step short of its latch, and it slid shut."""
+    env = make(task, n_substeps=100)
+    assert env.unwrapped.n_substeps == 100 and env.unwrapped.control_period == pytest.approx(0.2)
+    sol = make_solver(task, env)
+    wins = sum(run_episode(env, sol, 100 + s).success for s in range(5))
+    env.close()
+    assert wins >= 4, f"{task} at 100 substeps: scripted solver won {wins}/5"
+
+
+def test_control_period_defaults_to_ours_and_rejects_nonsense():
+    env = make("chestpush")
+    assert env.unwrapped.n_substeps == 20 and env.unwrapped.control_period == pytest.approx(0.04)
+    env.close()
+    with pytest.raises(ValueError, match="n_substeps"):
+        make("chestpush", n_substeps=0)

@@ -5,7 +5,10 @@ tasks use the part of the table in front of it (|x|, |y| <= about 0.25). The end
 is the Panda's ``panda_grasptarget`` link (the point between the finger pads), always
 commanded to point straight down with the fingers closing along the world y axis.
 
-One env step = one IK solve + ``n_substeps`` (20) physics steps of 0.002 s = 0.04 s.
+One env step = one IK solve + ``n_substeps`` physics steps of 0.002 s: the control period.
+Ours is 20 substeps (0.04 s, 25 Hz, the period the 2021 release's ``dt`` names); the release
+actually simulated 100 substeps (0.2 s, 5 Hz) per step, and ``n_substeps=100`` builds that
+(README, "Differences from the original release", has the measured effect of both).
 Every task's observation ends with the commanded point minus the gripper position (3):
 the controller's target, which accumulates the displacement actions, is then observed.
 The arm is driven by position motors towards the IK solution of
@@ -67,18 +70,26 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
     has_chest: bool = False
     chest_open: float = 0.0
     """Joint position (m) of the chest's door / lid when fully open (its end stop)."""
+    latch_tolerance: float = 0.002
+    """The door / lid latches open once within this distance (m) of ``chest_open``."""
 
     # --- physics ------------------------------------------------------------------
     timestep = 0.002
     n_substeps = 20
+    """Physics steps per env step (default; the constructor's ``n_substeps`` overrides it)."""
     action_scale = 0.05
     finger_force = 20.0
     position_gain = 0.1
     max_lead = 0.08
 
-    def __init__(self, render_mode: str | None = None, max_episode_steps: int | None = None) -> None:
+    def __init__(self, render_mode: str | None = None, max_episode_steps: int | None = None,
+                 n_substeps: int | None = None) -> None:
         if render_mode not in (None, "human", "rgb_array"):
             raise ValueError(f"render_mode must be None, 'human' or 'rgb_array', not {render_mode!r}")
+        if n_substeps is not None:
+            if int(n_substeps) != n_substeps or n_substeps < 1:
+                raise ValueError(f"n_substeps must be a whole number >= 1, got {n_substeps!r}")
+            self.n_substeps = int(n_substeps)
         self.render_mode = render_mode
         self.max_episode_steps = int(max_episode_steps) if max_episode_steps is not None else self.T
         self._connect(p.GUI if render_mode == "human" else p.DIRECT)
@@ -170,6 +181,11 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
         self.observation_space = gym.spaces.Dict(
             {"observation": box(self.obs_dim), "achieved_goal": box(gdim), "desired_goal": box(gdim)}
         )
+
+    @property
+    def control_period(self) -> float:
+        """Simulated seconds per env step (``timestep * n_substeps``)."""
+        return self.timestep * self.n_substeps
 
     # ------------------------------------------------------------------ subclass hooks
     def _build_scene(self) -> None:
@@ -321,10 +337,10 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
     def _after_step(self) -> None:
         """Task logic after the physics of a step: the chests' latch.
 
-        Once the door / lid reaches its end stop (within 2 mm) a position motor holds it there
+        Once the door / lid reaches its end stop (within ``latch_tolerance``) a position motor holds it there
         for the rest of the episode, like a latch would.
         """
-        if self.has_chest and not self._latched and self.joint_pos >= self.chest_open - 0.002:
+        if self.has_chest and not self._latched and self.joint_pos >= self.chest_open - self.latch_tolerance:
             self._latched = True
             self._p.setJointMotorControl2(self.chest, 0, p.POSITION_CONTROL, targetPosition=self.chest_open,
                                           force=200.0)

@@ -136,8 +136,9 @@ class ChestPushSolver(ScriptedSolver):
                     self.phase = 1
                     continue
                 return self._toward(grip, knob_side)
-            if self.phase == 1:  # slide the door open
-                if door >= e.door_open - 0.003:
+            if self.phase == 1:  # slide the door open, until it latches (unlatched, it slides back
+                # shut; at 5 Hz one step can stop short of the latch and leave it there)
+                if door >= e.chest_open - e.latch_tolerance:
                     self.phase = 2
                     continue
                 return self._toward(grip, [knob_side[0], knob_side[1] + e.door_open + 0.02, KNOB_Z])
