@@ -40,3 +40,32 @@ def write_torch(path: str | Path, obj: Any) -> None:
     import torch
 
     atomic_write(path, lambda fh: torch.save(obj, fh), mode="wb")
+
+
+# ---------------------------------------------------------------- output paths, checked before any work
+
+def folder_problem(path: Path, flag: str = "--out") -> str | None:
+    """None when ``path`` is a folder this process can write in (created if missing), else why not.
+
+    Shared by the subcommands so that a bad ``--out`` is reported before any work, and the
+    same way everywhere. Writing is probed with a temporary file because permission bits
+    say nothing for root or for read-only mounts (``/proc``)."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        return f"{flag} {path} is an existing file, not a folder; give the path of a folder (new or existing)"
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as err:
+        return (f"{flag} {path}: cannot create or write in this folder ({err.strerror or err}); "
+                "choose a folder you can write to")
+    return None
+
+
+def file_problem(path: Path, flag: str = "--out") -> str | None:
+    """Like ``folder_problem`` for an output file: not a folder, and its folder is writable."""
+    path = Path(path)
+    if path.is_dir():
+        return f"{flag} {path} is an existing folder; give a file path, e.g. {path / 'result.json'}"
+    return folder_problem(path.parent, f"{flag} {path}: its folder")

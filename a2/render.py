@@ -163,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
     if problem is None and args.max_episode_steps is not None and args.max_episode_steps < 1:
         problem = f"--max-episode-steps must be >= 1, got {args.max_episode_steps}"
     if problem is None:  # last, so that a bad flag above never leaves a folder behind
-        from a2.cli import folder_problem
+        from a2.files import folder_problem
 
         problem = folder_problem(args.out)
     if problem is not None:

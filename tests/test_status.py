@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from a2.cli import main
-from a2.status import find_runs, inspect
+from a2.cli.status import find_runs, inspect
 
 HEADER = "epoch,env_steps,grad_steps,wall_s,test_success\n"
 
@@ -95,7 +95,7 @@ def test_missing_folder_and_empty_tree(tmp_path, capsys):
 def test_a_real_torch_checkpoint_passes_the_cheap_look(tmp_path):
     torch = pytest.importorskip("torch")
     from a2.files import write_torch
-    from a2.status import checkpoint_problem
+    from a2.cli.status import checkpoint_problem
 
     write_torch(tmp_path / "checkpoint.pt", {"trainer": {"epoch": 1}, "x": torch.zeros(3)})
     assert checkpoint_problem(tmp_path / "checkpoint.pt") is None

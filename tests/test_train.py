@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import pytest
 
 from a2.cli import main
+from a2.runs import provenance
 
 BASE = ["--task", "pointreach", "--agent", "ddpg", "--eta", "0.5", "--tau", "0.3", "--seed", "11",
         "--scale", "smoke"]
@@ -177,11 +178,10 @@ def test_seeds_layout_and_finished_runs_are_skipped(tmp_path, capsys):
 def test_a_batch_reads_the_state_of_its_code_once(tmp_path, monkeypatch):
     """One batch is trained by one state of the code: its digest (a read of every module) and
     git's view are taken once per start and shared by every run's run.json."""
-    import a2.train as train
 
     calls = []
-    real = train.code_digest
-    monkeypatch.setattr(train, "code_digest", lambda: calls.append(1) or real())
+    real = provenance.code_digest
+    monkeypatch.setattr(provenance, "code_digest", lambda: calls.append(1) or real())
     out = tmp_path / "v"
     common = ["--task", "pointgrid", "--agent", "dqn", "--scale", "smoke"]
     assert main(["train", *common, "--seeds", "1,2,3", "--out", str(out)]) == 0
@@ -221,7 +221,7 @@ def test_batch_resume_after_sigkill_brings_runs_level_first(tmp_path):
 def test_a_stop_signal_while_finishing_leaves_a_finished_run(tmp_path, monkeypatch):
     """SIGTERM arriving as the last files are written (here: as the envs close) must not turn
     a finished run into a failed command, which Snakemake would answer by deleting it."""
-    import a2.train as train
+    import a2.cli.train as train
 
     real = train.make_env
 
@@ -443,7 +443,7 @@ def test_lock_holder_is_named_from_the_lock_file(tmp_path, capsys):
 
 
 def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
-    from a2.train import CycleReporter
+    from a2.cli.progress_lines import CycleReporter
 
     now, lines = [0.0], []
     rep = CycleReporter(epochs=10, cycles=50, episodes_per_cycle=16, runs=5, clock=lambda: now[0],
@@ -464,7 +464,7 @@ def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
 def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch, capsys):
     """A run resumed under another commit says so in run.json: each commit with its first epoch
     and the digest of the code on disk (here the same code, so the resume does not warn)."""
-    import a2.train as train
+    import a2.cli.train as train
 
     out, flags = tmp_path / "run", [*BASE, "--epochs", "3"]
     real = train.train_batch
@@ -473,20 +473,20 @@ def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch,
         real(trainer, todo, loop_cfg, session, until=1)
         raise train.Stopped(signal.SIGTERM)
 
-    monkeypatch.setattr(train, "git_commit", lambda: "a" * 40)
-    monkeypatch.setattr(train, "git_dirty", lambda: True)
+    monkeypatch.setattr(provenance, "git_commit", lambda: "a" * 40)
+    monkeypatch.setattr(provenance, "git_dirty", lambda: True)
     monkeypatch.setattr(train, "train_batch", stop_after_one)
     assert main(["train", *flags, "--out", str(out)]) == 143
     monkeypatch.setattr(train, "train_batch", real)
-    monkeypatch.setattr(train, "git_commit", lambda: "b" * 40)
-    monkeypatch.setattr(train, "git_dirty", lambda: False)
-    monkeypatch.setattr(train, "_warned", {})
+    monkeypatch.setattr(provenance, "git_commit", lambda: "b" * 40)
+    monkeypatch.setattr(provenance, "git_dirty", lambda: False)
+    monkeypatch.setattr(provenance, "_warned", {})
     capsys.readouterr()
     assert main(["train", *flags, "--out", str(out)]) == 0
     # same code on disk under another commit: the digest says it is the same code, no warning
     assert "warning" not in capsys.readouterr().err
     info = json.loads((out / "run.json").read_text())
-    digest = train.code_digest()
+    digest = provenance.code_digest()
     assert info["code_history"] == [
         {"from_epoch": 0, "git_commit": "a" * 40, "git_dirty": True, "code_digest": digest},
         {"from_epoch": 1, "git_commit": "b" * 40, "git_dirty": False, "code_digest": digest}]
@@ -495,12 +495,11 @@ def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch,
 
 
 def git_checkout(tmp_path, monkeypatch):
-    """A git repository holding a2/m.py and README.md, with a2.train imported as if from its a2/;
+    """A git repository holding a2/m.py and README.md, with a2.runs.provenance imported as if from its a2/;
     returns (repo, commit, first): ``commit(message)`` commits the working tree and gives the new
     hash, ``first`` is the hash of the initial commit."""
     import shutil
 
-    import a2.train as train
 
     if shutil.which("git") is None:
         pytest.skip("git is not installed")
@@ -519,42 +518,40 @@ def git_checkout(tmp_path, monkeypatch):
                               check=True).stdout.strip()
 
     first = commit("c")
-    monkeypatch.setattr(train, "__file__", str(repo / "a2" / "train.py"))  # as if installed there
+    monkeypatch.setattr(provenance, "__file__", str(repo / "a2" / "runs" / "provenance.py"))  # as if installed there
     return repo, commit, first
 
 
 def test_git_dirty_sees_uncommitted_code(tmp_path, monkeypatch):
     """git_dirty is True exactly when the checkout's a2/ differs from its commit."""
-    import a2.train as train
 
     repo, _, _ = git_checkout(tmp_path, monkeypatch)
-    assert train.git_dirty() is False
+    assert provenance.git_dirty() is False
     (repo / "README.md").write_text("other text\n")  # prose is not code
-    assert train.git_dirty() is False
+    assert provenance.git_dirty() is False
     (repo / "a2" / "m.py").write_text("x = 2\n")
-    assert train.git_dirty() is True
+    assert provenance.git_dirty() is True
 
 
 def test_resume_warns_only_when_the_code_changed(tmp_path, monkeypatch, capsys):
     """code_changed_since compares a commit with the checkout's a2/ (uncommitted edits included);
     a resume warns when that differs, and stays quiet after a commit that changed no code."""
-    import a2.train as train
 
     repo, commit, first = git_checkout(tmp_path, monkeypatch)
     (repo / "README.md").write_text("results\n")  # a later commit of prose only
     commit("prose")
-    assert train.code_changed_since(first) == []
-    assert train.code_changed_since("f" * 40) is None
+    assert provenance.code_changed_since(first) == []
+    assert provenance.code_changed_since("f" * 40) is None
     folder = SimpleNamespace(path=Path("runs/x/seed11"))
-    train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4, train.code_digest())
+    provenance.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4, provenance.code_digest())
     assert capsys.readouterr().err == ""
     (repo / "a2" / "m.py").write_text("x = 2\n")  # uncommitted code change
     (repo / "a2" / "new.py").write_text("y = 1\n")  # and a module git does not track yet
-    assert train.code_changed_since(first) == ["a2/m.py", "a2/new.py"]
-    assert train.code_changed_since("--output=x") is None and train.code_changed_since(None) is None
-    monkeypatch.setattr(train, "_warned", {})
-    train.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4, train.code_digest())
-    train.warn_if_code_changed(SimpleNamespace(path=Path("runs/x/seed22")), {"git_commit": first}, 4, None)
+    assert provenance.code_changed_since(first) == ["a2/m.py", "a2/new.py"]
+    assert provenance.code_changed_since("--output=x") is None and provenance.code_changed_since(None) is None
+    monkeypatch.setattr(provenance, "_warned", {})
+    provenance.warn_if_code_changed(folder, {"git_commit": first, "git_dirty": False}, 4, provenance.code_digest())
+    provenance.warn_if_code_changed(SimpleNamespace(path=Path("runs/x/seed22")), {"git_commit": first}, 4, None)
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 2 and "runs/x/seed11 was trained up to epoch 4" in err[0]
     assert "differs in a2/m.py, a2/new.py" in err[0]
@@ -565,30 +562,29 @@ def test_code_digest_tells_two_uncommitted_states_of_one_commit_apart(tmp_path, 
     """Two states of uncommitted code at the same commit share git_commit and git_dirty; their
     digests differ, so code_history records the second and the resume warns. Byte-identical
     code committed later (a results-only commit) is recorded too, without a warning."""
-    import a2.train as train
 
     repo, commit, first = git_checkout(tmp_path, monkeypatch)
     (repo / "a2" / "m.py").write_text("x = 2\n")
-    one = {"git_commit": first, "git_dirty": True, "code_digest": train.code_digest()}
+    one = {"git_commit": first, "git_dirty": True, "code_digest": provenance.code_digest()}
     (repo / "README.md").write_text("prose\n")  # prose is not code
-    assert train.code_digest() == one["code_digest"]
+    assert provenance.code_digest() == one["code_digest"]
     folder = SimpleNamespace(path=tmp_path / "run", info_file=tmp_path / "run.partial.json")
     folder.info_file.write_text(json.dumps({"code_history": [{"from_epoch": 0, **one}]}))
     (repo / "a2" / "m.py").write_text("x = 3\n")
-    two = {"git_commit": first, "git_dirty": True, "code_digest": train.code_digest()}
+    two = {"git_commit": first, "git_dirty": True, "code_digest": provenance.code_digest()}
     assert two["code_digest"] != one["code_digest"]
-    assert train.code_history(folder, 4, two) == [{"from_epoch": 0, **one}, {"from_epoch": 4, **two}]
+    assert provenance.code_history(folder, 4, two) == [{"from_epoch": 0, **one}, {"from_epoch": 4, **two}]
     assert "was trained up to epoch 4 by commit" in capsys.readouterr().err
     folder.info_file.write_text(json.dumps({"code_history": [{"from_epoch": 0, **two}]}))
     three = {"git_commit": commit("the same code, committed"), "git_dirty": False,
-             "code_digest": train.code_digest()}
-    assert train.code_history(folder, 8, three) == [{"from_epoch": 0, **two}, {"from_epoch": 8, **three}]
+             "code_digest": provenance.code_digest()}
+    assert provenance.code_history(folder, 8, three) == [{"from_epoch": 0, **two}, {"from_epoch": 8, **three}]
     assert capsys.readouterr().err == ""
 
 
 def test_the_control_period_enters_the_identity_only_when_it_is_not_ours():
     """--substeps 100 (the release's 0.2 s step) is another run; --substeps 20 is the default run."""
-    import a2.train as train
+    import a2.cli.train as train
     from a2.loop import RunSpec
 
     spec = RunSpec(11, 0.75, 0.3)
@@ -603,7 +599,7 @@ def test_the_control_period_enters_the_identity_only_when_it_is_not_ours():
 
 def test_rows_from_older_code_keep_every_newer_column():
     """A run resumed from a checkpoint of older code: its early rows lack the newer columns."""
-    import a2.train as train
+    import a2.cli.train as train
 
     text = train.rows_to_csv([{"epoch": 1, "test_success": 0.0}, {"epoch": 2, "test_success": 0.5,
                                                                     "release_test_success": 1.0}])
@@ -615,7 +611,7 @@ def test_committed_runs_keep_their_identity():
     recorded identity equals the one `a2 train` computes now, so a rerun skips it as finished
     (or resumes it) instead of refusing it as another configuration. A new budget field or a
     default that moves would break this."""
-    import a2.train as train
+    import a2.cli.train as train
     from a2.loop import RunSpec
 
     infos = sorted((Path(__file__).resolve().parents[1] / "results").glob("*/runs/*/*/seed*/run.json"))

@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     if problem is None and args.episodes < 1:
         problem = f"--episodes must be >= 1, got {args.episodes}"
     if problem is None:  # last, so that a bad flag above never leaves a folder behind
-        from a2.cli import file_problem
+        from a2.files import file_problem
 
         problem = file_problem(args.out)
     if problem is not None:

@@ -6,7 +6,7 @@ import shlex
 import pytest
 
 import figspec
-from a2.train import add_arguments, planned_runs
+from a2.cli.train_args import add_arguments, planned_runs
 
 
 def folders_a2_writes(group: figspec.TrainGroup, scale: str) -> list[str]:

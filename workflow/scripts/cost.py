@@ -8,11 +8,12 @@ share of the batch's core time; peak memory likewise from run.json where recorde
 """
 
 
-import json
 import sys
 from pathlib import Path
 
 import pandas as pd
+
+from a2.runs.folder import read_info
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import figspec  # noqa: E402
@@ -26,8 +27,7 @@ def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.Dat
         p = pd.read_csv(path)
         if p.empty or "wall_s" not in p:
             continue
-        info_path = Path(path).with_name("run.json")
-        info = json.loads(info_path.read_text()) if info_path.exists() else {}
+        info = read_info(Path(path).parent)[0] or {}
         size = int((info.get("batch") or {}).get("size", 1))
         rss = (info.get("finished") or {}).get("peak_rss_mb_per_run", float("nan"))
         rows.append(dict(task=task, agent=agent, seconds=float(p["wall_s"].iloc[-1]) / size,

@@ -8,7 +8,6 @@ tests, so that the figure declaration is interpreted in exactly one place.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,12 +15,13 @@ from typing import Iterable
 
 import yaml
 
+from a2.runs.folder import read_info
+from a2.runs.layout import PROGRESS, group_dirname, number, run_relpath, variant_dirname
+
 SCALES = ("paper", "early", "quick", "smoke")
 
-
-def num(x: float | None) -> str:
-    """Canonical text of an eta / tau value as it appears in paths and on the command line."""
-    return "none" if x is None else f"{float(x):g}"
+num = number
+"""Canonical text of an eta / tau value as it appears in paths and on the command line."""
 
 
 @dataclass(frozen=True)
@@ -36,7 +36,7 @@ class Variant:
     @property
     def key(self) -> str:
         """Identity of the training setting: two variants with the same key share runs."""
-        return f"eta{num(self.eta)}-tau{num(self.tau)}"
+        return variant_dirname(self.eta, self.tau)
 
 
 @dataclass(frozen=True)
@@ -66,13 +66,13 @@ class Run:
     seed: int
 
     def dir(self, scale: str) -> str:
-        return f"results/{scale}/runs/{self.task}-{self.agent}/eta{self.eta}-tau{self.tau}/seed{self.seed}"
+        return f"results/{scale}/runs/{run_relpath(self.task, self.agent, self.eta, self.tau, self.seed)}"
 
     def progress(self, scale: str) -> str:
-        return f"{self.dir(scale)}/progress.csv"
+        return f"{self.dir(scale)}/{PROGRESS}"
 
     def stem(self) -> str:
-        return f"{self.task}-{self.agent}-eta{self.eta}-tau{self.tau}-seed{self.seed}"
+        return f"{group_dirname(self.task, self.agent)}-{variant_dirname(self.eta, self.tau)}-seed{self.seed}"
 
 
 @dataclass(frozen=True)
@@ -96,11 +96,10 @@ class TrainGroup:
 
     def out_dir(self, scale: str) -> str:
         """``--out`` of the job: the variant folder (``--seeds``) or the task-agent folder (``--run``)."""
-        base = f"results/{scale}/runs/{self.task}-{self.agent}"
+        base = f"results/{scale}/runs/{group_dirname(self.task, self.agent)}"
         variants = {(r.eta, r.tau) for r in self.runs}
         if len(variants) == 1 and len(self.runs) > 1:
-            eta, tau = next(iter(variants))
-            return f"{base}/eta{eta}-tau{tau}"
+            return f"{base}/{variant_dirname(*next(iter(variants)))}"
         return base
 
     def run_flags(self) -> str:
@@ -123,9 +122,9 @@ def train_groups(spec: "FigureSpec", runs: Iterable[Run], mode: str, max_runs: i
     groups: dict[tuple[str, str, str], list[Run]] = {}
     for r in runs:
         if mode == "none":
-            key = f"eta{r.eta}-tau{r.tau}-seed{r.seed}"
+            key = f"{variant_dirname(r.eta, r.tau)}-seed{r.seed}"
         elif mode == "variant":
-            key = f"eta{r.eta}-tau{r.tau}"
+            key = variant_dirname(r.eta, r.tau)
         elif mode == "panel":
             key = next(p.id for p in spec.panels if p.task == r.task and p.agent == r.agent
                        and any(num(v.eta) == r.eta and num(v.tau) == r.tau for v in p.variants))
@@ -334,13 +333,10 @@ def stale_runs(runs: Iterable[Run], scale: str, root: Path = Path(".")) -> list[
 
     out = []
     for r in runs:
-        info_path = root / r.dir(scale) / "run.json"
-        if not (root / r.progress(scale)).exists() or not info_path.exists():
+        if not (root / r.progress(scale)).exists():
             continue
-        try:
-            got = json.loads(info_path.read_text()).get("loop")
-        except (OSError, ValueError, AttributeError):
-            continue
+        info, _ = read_info(root / r.dir(scale))
+        got = info.get("loop") if info is not None else None
         if not isinstance(got, dict):
             continue
         want = to_dict(loop_config(r.task, scale, float(r.eta), None if r.tau == "none" else float(r.tau)))

@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from a2.train import LOCK_NAME
+from a2.runs.folder import read_info
+from a2.runs.layout import CHECKPOINT, LOCK_NAME, PROGRESS, PROGRESS_PARTIAL, RUN_JSON, RUN_PARTIAL_JSON
 
 STATES = ("finished", "running", "interrupted", "broken")
 
@@ -108,38 +109,19 @@ def costs(info: dict[str, Any], done: int, row: dict[str, str] | None) -> tuple[
     return spent, spent / done * max(0, epochs - done)
 
 
-def read_info(folder: Path) -> tuple[dict[str, Any] | None, str]:
-    """(run.json, or run.partial.json of an unfinished run; why not when neither reads).
-
-    A run that finishes while we look deletes run.partial.json just after writing run.json,
-    so a partial file that vanishes sends us back to run.json once."""
-    for _ in range(2):
-        path = folder / ("run.json" if (folder / "run.json").exists() else "run.partial.json")
-        try:
-            info = json.loads(path.read_text())
-        except FileNotFoundError:
-            continue
-        except (OSError, ValueError) as err:
-            return None, f"{path.name} unreadable ({type(err).__name__})"
-        if isinstance(info, dict):
-            return info, ""
-        return None, f"{path.name} unreadable (not a JSON object)"
-    return None, "run.json and run.partial.json both missing"
-
-
 def inspect(folder: Path) -> RunStatus:
     """The state of one run folder (one holding run.json or run.partial.json)."""
     info, problem = read_info(folder)
     if info is None:
         return RunStatus(folder, "broken", note=problem)
     epochs = info.get("epochs") if isinstance(info.get("epochs"), int) else None
-    if (folder / "progress.csv").exists():
-        done, row = last_row(folder / "progress.csv")
+    if (folder / PROGRESS).exists():
+        done, row = last_row(folder / PROGRESS)
         state, note = "finished", ""
     else:
-        done, row = last_row(folder / "progress.partial.csv")
+        done, row = last_row(folder / PROGRESS_PARTIAL)
         holder = lock_holder(folder)
-        ckpt = folder / "checkpoint.pt"
+        ckpt = folder / CHECKPOINT
         problem = checkpoint_problem(ckpt) if holder is None and ckpt.exists() else None
         if holder is not None:
             state, note = "running", f"pid {holder}"
@@ -165,7 +147,7 @@ def find_runs(root: Path) -> list[Path]:
     found = []
     for here, dirs, files in os.walk(root):
         dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-        if "run.json" in files or "run.partial.json" in files:
+        if RUN_JSON in files or RUN_PARTIAL_JSON in files:
             found.append(Path(here))
     return sorted(found)
 

@@ -1,0 +1,55 @@
+"""What ``a2 train`` prints while it trains: a line per epoch, and inside one at most a line a minute."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+
+def duration(seconds: float) -> str:
+    """Seconds in the unit a person reads best: s, min or h."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 90 * 60:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+class CycleReporter:
+    """The ``on_cycle`` callback: inside an epoch, at most one progress line per ``every`` seconds.
+
+    Paper-scale epochs take many minutes, so without it a log shows nothing for a long
+    time; one line a minute keeps the logs small."""
+
+    def __init__(self, epochs: int, cycles: int, episodes_per_cycle: int, runs: int,
+                 clock: Callable[[], float] = time.perf_counter, every: float = 60.0,
+                 say: Callable[[str], None] = lambda line: print(line, flush=True)) -> None:
+        self.E, self.C, self.J, self.R = epochs, cycles, episodes_per_cycle, runs
+        self.clock, self.every, self.say = clock, every, say
+        self.last_note = clock()
+        self.epoch = 0  # epochs finished before the one in progress
+        self.t_epoch = self.last_note
+        self.epoch_seconds: list[float] = []
+
+    def start_epoch(self, finished: int) -> None:
+        self.epoch, self.t_epoch = finished, self.clock()
+
+    def end_epoch(self) -> None:
+        self.epoch_seconds.append(self.clock() - self.t_epoch)
+
+    def line(self, k: int, now: float) -> str:
+        spent = max(now - self.t_epoch, 1e-9)
+        per_cycle = spent / k
+        epoch_left = per_cycle * (self.C - k)
+        # a whole epoch also pays its tests: use measured epochs once there are some
+        per_epoch = (sum(self.epoch_seconds) / len(self.epoch_seconds)) if self.epoch_seconds else per_cycle * self.C
+        run_left = epoch_left + per_epoch * (self.E - self.epoch - 1)
+        return (f"  epoch {self.epoch + 1}/{self.E}: cycle {k}/{self.C}, "
+                f"{self.R * self.J * k / spent:.1f} episodes/s ({self.R} run(s)); "
+                f"epoch ends in ~{duration(epoch_left)}, run(s) in ~{duration(run_left)}")
+
+    def __call__(self, k: int) -> None:
+        now = self.clock()
+        if now - self.last_note >= self.every and k < self.C:
+            self.last_note = now
+            self.say(self.line(k, now))
