@@ -116,8 +116,13 @@ class RenderedEpisode:
     def captions(self, names: tuple[str, ...] | list[str]) -> list[str]:
         """One caption per key step: "start", then "<i+1>. <subgoal name>" with its step."""
         order = sorted(self.reached.items(), key=lambda kv: kv[1])
-        return ["start (step 0)"] + [f"{i + 1}. {names[i] if i < len(names) else f'subgoal {i}'} (step {s})"
-                                     for i, s in order]
+        return ["start (step 0)"] + [f"{subgoal_label(i, names)} (step {s})" for i, s in order]
+
+
+def subgoal_label(i: int, names: tuple[str, ...] | list[str]) -> str:
+    """How subgoal ``i`` is named wherever a person reads it (strips, the command's output):
+    1-based like the figures, with the task's name for it, e.g. "1. door open"."""
+    return f"{i + 1}. {names[i] if i < len(names) else f'subgoal {i + 1}'}"
 
 
 def render_episode(
@@ -181,7 +186,8 @@ def run(args: argparse.Namespace) -> int:
 
     strip_path = out / f"{args.task}_strip.png"
     save_captioned_strip(strip_path, [ep.images[s] for s in ep.key_steps], ep.captions(TASKS[args.task].subgoals))
-    stages = ", ".join(f"subgoal {i} at step {s}" for i, s in sorted(ep.reached.items()))
+    names = TASKS[args.task].subgoals
+    stages = ", ".join(f"{subgoal_label(i, names)} at step {s}" for i, s in sorted(ep.reached.items()))
     print(f"{args.task} (seed {args.seed}): {ep.steps} steps; {stages or 'no subgoal reached'}")
     print(f"wrote {len(ep.images)} frames and {strip_path}")
     if len(ep.reached) < ep.n_subgoals:

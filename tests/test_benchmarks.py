@@ -63,3 +63,115 @@ def test_quick_budget_finds_the_first_epoch_the_claims_report_can_tell(tmp_path)
     assert "  griddoorkey15: 15 runs x 4 epochs x 0.7 core-s = 0.01 core-h" in out
     assert "  griddoorkey25: 55 runs x 4 epochs x 0.7 core-s = 0.04 core-h (floor: no runs of this task)" in out
     assert out[-1].startswith("grid runs of a quick DAG with paper-size epochs: 0.06 core-h, 2 min on 2 cores")
+
+
+def load_bench_gpu():
+    """benchmarks/bench_gpu.py as a module (its functions, without running it), with torch on one
+    thread as its main sets it (several threads on a busy box make the small kernels crawl)."""
+    import importlib.util
+
+    import torch
+
+    torch.set_num_threads(1)
+
+    if "bench_gpu" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("bench_gpu", BENCH / "bench_gpu.py")
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules["bench_gpu"] = mod  # before running it: its dataclass looks its module up there
+        spec.loader.exec_module(mod)
+    return sys.modules["bench_gpu"]
+
+
+GPU_TINY = ["--device", "cpu", "--sizes", "1,2", "--steps", "2", "--warmup", "1", "--check-runs", "2",
+            "--check-steps", "2", "--contention-procs", "2", "--contention-runs", "1", "--contention-steps", "2",
+            "--epoch-cycles", "1", "--epoch-grad-steps", "2", "--epoch-runs", "2"]
+
+
+def test_bench_gpu_runs_every_part_at_a_tiny_size_on_the_cpu(tmp_path):
+    """CPU against CPU must agree bit for bit; every part reports, and the projection is recomputed
+    from the JSON file alone (as on the development machine after a GPU run)."""
+    out = run("bench_gpu.py", *GPU_TINY, "--json", str(tmp_path / "gpu.json"), cwd=tmp_path)
+    assert "verdict: every agent agrees with the CPU" in out
+    got = json.loads((tmp_path / "gpu.json").read_text())
+    assert [(r["agent"], r["ok"], r["max_weight_gap"], r["max_loss_gap"]) for r in got["agreement"]] == [
+        ("dqn", True, 0.0, 0.0), ("ddpg", True, 0.0, 0.0), ("sac", True, 0.0, 0.0)]
+    assert all(r["f64_update_gap"] > 0 for r in got["agreement"])  # the float64 twin really is another computation
+    assert sorted((r["agent"], r["runs"]) for r in got["throughput"]) == sorted(
+        (a, R) for a in ("dqn", "ddpg", "sac") for R in (1, 2))
+    assert set(got["contention"]["s_per_update"]) == {"dqn", "ddpg", "sac"}
+    assert got["epoch"]["runs"] == 2 and not got["epoch"]["paper_sized"] and got["epoch"]["epoch_s"] > 0
+    variant, solo = got["projection"]["groupings"]
+    assert (variant["grouping"], solo["grouping"], solo["batch_sizes"]) == ("variant", "none", [1])
+    assert variant["runs"] == solo["runs"] > 0 and "cpu, shared" in variant["scenarios"]
+    bench = load_bench_gpu()
+    assert bench.main(["--project-from", str(tmp_path / "gpu.json"), "--json", str(tmp_path / "again.json")]) == 0
+    assert json.loads((tmp_path / "again.json").read_text())["projection"] == got["projection"]
+
+
+def test_bench_gpu_tolerance_fails_tf32_sized_errors():
+    """The device tolerance (10x the float32-float64 gap) rejects what TF32 products would do:
+    inputs rounded at 2^-11 move the update and the losses by far more than the tolerance."""
+    import numpy as np
+
+    bench = load_bench_gpu()
+    for name in ("dqn", "ddpg", "sac"):
+        cpu, f64, rough = (bench.build_agent(name, 1, "cpu") for _ in range(3))
+        bench.to_float64(f64)
+        start = bench.weights(cpu)
+        batches = [bench.replay_batch(cpu, 100 + i) for i in range(2)]
+        noise = np.random.default_rng(0)
+        blurred = [{k: (v * (1 + 2**-11 * noise.standard_normal(v.shape))).astype(np.float32)
+                    if k in ("obs", "next_obs", "goal") else v for k, v in b.items()} for b in batches]
+        l_cpu, l_64 = bench.take_steps(cpu, batches, False), bench.take_steps(f64, batches, True)
+        l_rough = bench.take_steps(rough, blurred, False)
+        w = bench.weights(cpu)
+        tol_update = 10 * bench.update_gap(w, bench.weights(f64), start)  # bench_gpu's --factor 10
+        tol_loss = 10 * bench.loss_gap(l_cpu, l_64, True)
+        assert bench.update_gap(w, bench.weights(rough), start) > 2 * tol_update, name
+        assert bench.loss_gap(l_cpu, l_rough, True) > 2 * tol_loss, name
+
+
+def test_bench_gpu_sizes_and_cpu_work_cover_the_paper():
+    """The written-out network input sizes are the envs' own, and benchmarks/cpu_work.csv has a row
+    for every task x agent pair the projection needs."""
+    from a2.envs import make
+
+    bench = load_bench_gpu()
+    for task, dims in (("griddoorkey15", bench.GRID_DIMS), ("chestpush", bench.ROBOT_DIMS)):
+        env = make(task)
+        sp = env.unwrapped.observation_space
+        act = env.action_space.n if task.startswith("grid") else env.action_space.shape[0]
+        assert (sp["observation"].shape[0], sp["desired_goal"].shape[0], act) == dims
+        env.close()
+    assert set(bench.read_cpu_work(bench.CPU_WORK)) >= set(bench.PAIRS)
+
+
+def test_bench_gpu_measures_cpu_work(tmp_path):
+    bench = load_bench_gpu()
+    out = tmp_path / "work.csv"
+    assert bench.main(["--cpu-work", "--pairs", "griddoorkey15:dqn", "--cpu-work-file", str(out)]) == 0
+    assert list(bench.read_cpu_work(out)) == [("griddoorkey15", "dqn")]
+    assert bench.read_cpu_work(out)[("griddoorkey15", "dqn")] > 0
+
+
+def test_bench_gpu_without_cuda_exits_2_naming_the_fix(capsys):
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("this machine has a CUDA GPU")
+    with pytest.raises(SystemExit) as e:
+        load_bench_gpu().main(["--device", "cuda"])
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and len(err.splitlines()) == 1
+    assert "sees no CUDA GPU" in err and "--device cpu" in err
+
+
+def test_bench_control_period_measures_both_periods(tmp_path):
+    out = tmp_path / "period.json"
+    text = run("bench_control_period.py", "--tasks", "chestpush", "--substeps", "20", "100",
+               "--episodes", "1", "--json", str(out))
+    rows = json.loads(out.read_text())
+    assert [(r["task"], r["substeps"]) for r in rows] == [("chestpush", 20), ("chestpush", 100)]
+    assert [r["control_period_s"] for r in rows] == pytest.approx([0.04, 0.2])
+    assert all(r["solver_success"] == 1.0 and r["lead_max_cm"] >= r["lead_mean_cm"] > 0 for r in rows)
+    assert "chestpush: a step at 100 substeps costs" in text

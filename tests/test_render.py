@@ -80,7 +80,8 @@ def test_render_cli_subgoal_frames(tmp_path, monkeypatch, capsys):
     assert captioned.shape[1] >= 4 * 15 * 32 * 0.95 and captioned.shape[0] > 15 * 32  # frames + captions
     assert ep.captions(("key", "door", "goal")) == [
         "start (step 0)", *[f"{i + 1}. {n} (step {ep.reached[i]})" for i, n in enumerate(("key", "door", "goal"))]]
-    assert "subgoal 2 at step" in capsys.readouterr().out
+    # the command's output names the subgoals as the strip's captions do
+    assert f"3. goal at step {ep.reached[2]}" in capsys.readouterr().out
 
 
 def test_render_frames_show_the_stages():
