@@ -394,11 +394,12 @@ def test_folder_lock_and_ctrl_c(tmp_path):
     saved = len(read(out / "progress.partial.csv"))
     again = cli(*flags)  # the same command resumes: the lock went with its holder
     try:
-        first_line = again.stdout.readline()
+        said = [again.stdout.readline(), again.stdout.readline()]
     finally:
         again.kill()
         again.communicate(timeout=60)
-    assert first_line.startswith(f"a2 train: resuming 1 run(s) after epoch {saved}/400"), first_line
+    assert said[0].startswith("a2 train: pointreach / ddpg, scale smoke, 400 epochs: 1 run(s)"), said
+    assert said[1].startswith(f"a2 train: resuming 1 run(s) after epoch {saved}/400"), said
 
 
 @pytest.mark.slow
@@ -646,3 +647,51 @@ def test_this_code_reproduces_a_committed_paper_epoch(tmp_path):
     assert main(["train", "--task", "griddoorkey15", "--agent", "dqn", "--eta", "0.75", "--tau", "0.3",
                  "--seed", "11", "--scale", "quick", "--epochs", "1", "--out", str(out)]) == 0
     assert read(out / "progress.csv") == read(committed / "progress.csv")[:1]
+
+
+@pytest.mark.parametrize("writer, code, fix", [
+    ("write_torch", "ENOSPC", "free space on the disk that holds it"),   # a full disk at a checkpoint
+    ("write_text", "EROFS", "make it writable again"),                     # a folder gone read-only
+])
+def test_a_disk_fault_mid_run_names_the_folder_and_the_same_command_resumes_exactly(
+        tmp_path, monkeypatch, capsys, writer, code, fix):
+    import errno
+
+    import a2.cli.train as train
+
+    ref, out = tmp_path / "ref", tmp_path / "run"
+    assert main(["train", *BASE, "--out", str(ref)]) == 0
+    real, calls = getattr(train, writer), []
+
+    def failing(path, *a, **kw):
+        calls.append(path)
+        if Path(path).name in ("checkpoint.pt", "progress.partial.csv") and \
+                sum(Path(p).name == Path(path).name for p in calls) == 2:  # the second epoch's write
+            raise OSError(getattr(errno, code), os.strerror(getattr(errno, code)),
+                          str(Path(path).parent / f".{Path(path).name}.x.tmp"))
+        return real(path, *a, **kw)
+
+    monkeypatch.setattr(train, writer, failing)
+    assert main(["train", *BASE, "--out", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert f"cannot write in {out}" in err and fix in err and "last good checkpoint (epoch 1," in err
+    assert "Traceback" not in err and (out / "checkpoint.pt").exists() and not (out / "progress.csv").exists()
+    monkeypatch.setattr(train, writer, real)
+    assert main(["train", *BASE, "--out", str(out)]) == 0
+    assert read(out / "progress.csv") == read(ref / "progress.csv")
+
+
+def test_a_refused_device_leaves_no_folder(tmp_path, capsys):
+    torch = pytest.importorskip("torch")
+    if torch.cuda.is_available():
+        pytest.skip("a GPU is present")
+    out = tmp_path / "x"
+    assert main(["train", *BASE, "--device", "cuda", "--out", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_the_first_line_comes_at_once_and_says_what_trains(tmp_path, capsys):
+    assert main(["train", *BASE, "--out", str(tmp_path / "run")]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == ("a2 train: pointreach / ddpg, scale smoke, 2 epochs: 1 run(s) in one batch "
+                     "(eta=0.5 tau=0.3 seed=11)")

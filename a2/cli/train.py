@@ -61,6 +61,7 @@ progress.csv columns (one row per epoch, N = number of subgoals, i = 0..N-1):
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import os
 import platform
@@ -192,6 +193,11 @@ def run(args: argparse.Namespace) -> int:
     except UsageError as e:
         print(f"a2 train: error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:
+        if e.errno not in DISK_ERRORS:
+            raise
+        print(disk_fault_message(e, session), file=sys.stderr, flush=True)
+        return 1
     except KeyboardInterrupt as e:
         signum = e.signum if isinstance(e, Stopped) else int(signal.SIGINT)
         print(session.interrupted(signum), file=sys.stderr, flush=True)
@@ -200,9 +206,27 @@ def run(args: argparse.Namespace) -> int:
         session.release()
 
 
+DISK_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM)
+"""Write failures that the user fixes on the disk (space, quota, a folder made read-only)."""
+
+
+def disk_fault_message(err: OSError, session: Session) -> str:
+    """What failed, what to do, and that nothing finished was lost. Every result is written
+    atomically (``a2.files``), so a failed write leaves the file it replaces as it was."""
+    where = Path(err.filename).parent if err.filename else Path(".")
+    fix = ("free space on the disk that holds it (a batch writes one checkpoint per run each epoch)"
+           if err.errno in (errno.ENOSPC, errno.EDQUOT) else "make it writable again")
+    kept = ("nothing had been trained yet" if not session.saved_epoch else
+            f"every run keeps its last good checkpoint (epoch {session.saved_epoch}, or one later where "
+            "it was written in full) and its finished files")
+    return (f"a2 train: error: cannot write in {where} ({err.strerror}): {fix}, then rerun the same "
+            f"command to resume; {kept}")
+
+
 def plan(args: argparse.Namespace, session: Session) -> list[RunFolder]:
     """Every check that needs no training: flags, folders, locks; the runs still to train."""
     validate(args)
+    resolve_device(args.device)  # a refused device leaves no folder behind
     folders = [RunFolder(spec, path, identity(args, spec)) for spec, path in planned_runs(args)]
     for f in folders:
         f.check_identity()
@@ -225,9 +249,10 @@ def _run(args: argparse.Namespace, session: Session) -> int:
     todo = plan(args, session)
     if not todo:
         return 0
+    print(first_line(args, todo), flush=True)
     torch.set_num_threads(int(args.threads))
     states = load_states(todo, args.restart)
-    device = resolve_device(args.device)
+    device = resolve_device(args.device)  # checked in plan already
     session.runs = len(todo)
     catch_up(args, todo, states, device, session)
     done = epoch_of(states[0])
@@ -241,6 +266,38 @@ def _run(args: argparse.Namespace, session: Session) -> int:
         for run_ in trainer.runs:
             run_.env.close()
     return 0
+
+
+def first_line(args: argparse.Namespace, todo: list[RunFolder]) -> str:
+    """Said at once, before the minutes of a first epoch: what trains, in which batch, and how
+    long a solo run's epoch took where the checkout's cost table has it."""
+    from a2.config import loop_config
+
+    epochs = run_loop_config(args, todo[0].spec).epochs
+    runs = ", ".join(f"eta={f.spec.eta:g} tau={'none' if f.spec.tau is None else f'{f.spec.tau:g}'} "
+                     f"seed={f.spec.seed}" for f in todo)
+    line = (f"a2 train: {args.task} / {args.agent}, scale {args.scale}, {epochs} epochs: "
+            f"{len(todo)} run(s) in one batch ({runs})")
+    solo = solo_epoch_seconds(args.task, args.agent, args.scale)
+    if solo is not None and loop_config(args.task, args.scale).epochs == epochs:
+        line += (f"; a solo run's epoch took about {solo:.0f} s on the development machine "
+                 "(config/cost_table.csv), a batch less per run")
+    return line
+
+
+def solo_epoch_seconds(task: str, agent: str, scale: str) -> float | None:
+    """seconds_per_epoch of (task, agent, scale) in the checkout's config/cost_table.csv, if any."""
+    import csv
+
+    from a2.runs.provenance import package_root
+
+    table = package_root().parent / "config" / "cost_table.csv"
+    try:
+        with table.open() as fh:
+            rows = [r for r in csv.DictReader(fh) if (r["task"], r["agent"], r["scale"]) == (task, agent, scale)]
+        return float(rows[0]["seconds_per_epoch"]) if rows else None
+    except (OSError, KeyError, ValueError):
+        return None
 
 
 def start_folders(args, trainer, todo: list[RunFolder], loop_cfg, device: str, done: int,
@@ -367,9 +424,10 @@ def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | Non
         with stop_deferred():  # a batch's checkpoints must all stand at the same epoch
             for r, f in enumerate(todo):
                 write_torch(f.ckpt, {"identity": f.ident, "trainer": trainer.run_state(r)})
-                write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
-            if session is not None:
+            if session is not None:  # every checkpoint is in place: what a failed write below keeps
                 session.saved_epoch = trainer.epoch
+            for r, f in enumerate(todo):  # the rows so far (a resume rebuilds them from the checkpoint)
+                write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
         per_epoch = (time.perf_counter() - t_start) / (trainer.epoch - done_at_start)
         left = per_epoch * (E - trainer.epoch)
         succ = " ".join(f"{row['test_success']:.2f}" for row in rows)
