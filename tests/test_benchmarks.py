@@ -175,3 +175,19 @@ def test_bench_control_period_measures_both_periods(tmp_path):
     assert [r["control_period_s"] for r in rows] == pytest.approx([0.04, 0.2])
     assert all(r["solver_success"] == 1.0 and r["lead_max_cm"] >= r["lead_mean_cm"] > 0 for r in rows)
     assert "chestpush: a step at 100 substeps costs" in text
+
+
+def test_compare_success_rules_applies_the_decision_rule(tmp_path):
+    def run_folder(name, ours, release):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "run.json").write_text(json.dumps({"task": name}))
+        (d / "progress.csv").write_text(
+            "epoch,test_success,demo_success_0,release_test_success,release_demo_success_0\n"
+            + "".join(f"{e + 1},{o},{o},{o},{r}\n" for e, (o, r) in enumerate(zip(ours, release))))
+        return str(d / "progress.csv")
+
+    text = run("compare_success_rules.py", run_folder("near", [0.1, 0.5], [0.1, 0.53]),
+               run_folder("far", [0.1, 0.5], [0.3, 0.5]))
+    assert "near: largest difference 0.030 -> success_rule = last_step" in text
+    assert "far: largest difference 0.200 -> success_rule = release" in text
