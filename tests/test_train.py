@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import pytest
 
 from a2.cli import main
+from a2.cli import records
 from a2.runs import provenance
 
 BASE = ["--task", "pointreach", "--agent", "ddpg", "--eta", "0.5", "--tau", "0.3", "--seed", "11",
@@ -589,11 +590,11 @@ def test_the_control_period_enters_the_identity_only_when_it_is_not_ours():
     from a2.loop import RunSpec
 
     spec = RunSpec(11, 0.75, 0.3)
-    ident = {n: train.identity(SimpleNamespace(task="chestpush", agent="ddpg", scale="early", epochs=None,
+    ident = {n: records.identity(SimpleNamespace(task="chestpush", agent="ddpg", scale="early", epochs=None,
                                                substeps=n), spec) for n in (None, 20, 100)}
     assert ident[None] == ident[20] and "task_options" not in ident[None]
     assert ident[100] == {**ident[None], "task_options": {"n_substeps": 100}}
-    env = train.make_env("chestpush", **train.task_options(SimpleNamespace(substeps=100)))
+    env = train.make_env("chestpush", **records.task_options(SimpleNamespace(substeps=100)))
     assert env.unwrapped.control_period == pytest.approx(0.2)
     env.close()
 
@@ -612,7 +613,6 @@ def test_committed_runs_keep_their_identity():
     recorded identity equals the one `a2 train` computes now, so a rerun skips it as finished
     (or resumes it) instead of refusing it as another configuration. A new budget field or a
     default that moves would break this."""
-    import a2.cli.train as train
     from a2.loop import RunSpec
 
     infos = sorted((Path(__file__).resolve().parents[1] / "results").glob("*/runs/*/*/seed*/run.json"))
@@ -621,7 +621,7 @@ def test_committed_runs_keep_their_identity():
         info = json.loads(path.read_text())
         args = SimpleNamespace(task=info["task"], agent=info["agent"], scale=info["scale"], epochs=None)
         spec = RunSpec(int(info["seed"]), float(info["eta"]), info["tau"])
-        assert train.identity(args, spec) == info["identity"], path
+        assert records.identity(args, spec) == info["identity"], path
 
 
 COMMITTED_CPU_KERNELS = "AVX512"

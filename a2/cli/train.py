@@ -64,7 +64,6 @@ import argparse
 import errno
 import json
 import os
-import platform
 import signal
 import sys
 import time
@@ -72,13 +71,14 @@ from pathlib import Path
 from typing import Any
 
 from a2.cli.progress_lines import CycleReporter
+from a2.cli.records import identity, run_info, run_loop_config, task_options
 from a2.cli.signals import Session, Stopped, stop_deferred, stop_signals_raise
 from a2.cli.train_args import add_arguments, planned_runs, validate  # noqa: F401  (add_arguments: a2.cli)
 from a2.errors import UsageError
 from a2.files import write_json, write_text, write_torch
 from a2.runs.folder import BrokenCheckpoint, RunFolder, acquire_lock, utc_stamp
-from a2.runs.progress import WALL_COLUMNS, rows_to_csv
-from a2.runs.provenance import code_history, code_state, peak_rss_mb, versions
+from a2.runs.progress import rows_to_csv
+from a2.runs.provenance import code_state, peak_rss_mb
 
 
 def resolve_device(name: str) -> str:
@@ -91,53 +91,10 @@ def resolve_device(name: str) -> str:
     return name
 
 
-def task_options(args: argparse.Namespace) -> dict[str, Any]:
-    """Keyword arguments of the task's env that differ from its defaults (``--substeps``)."""
-    n = getattr(args, "substeps", None)
-    if n is None:
-        return {}
-    from a2.envs.robot.base import RobotGoalEnv
-
-    return {} if n == RobotGoalEnv.n_substeps else {"n_substeps": int(n)}
-
-
 def make_env(task: str, **options: Any):
     from a2.envs import make
 
     return make(task, **options)
-
-
-# ---------------------------------------------------------------------------- records
-
-
-def run_loop_config(args: argparse.Namespace, spec):
-    from a2.config import loop_config
-
-    over = {} if getattr(args, "epochs", None) is None else {"epochs": int(args.epochs)}
-    return loop_config(args.task, args.scale, spec.eta, spec.tau, **over)
-
-
-def identity(args: argparse.Namespace, spec) -> dict[str, Any]:
-    """Everything that defines a run's results (compared on resume); batch-independent."""
-    from a2.config import agent_config, get_scale, to_dict
-    from a2.envs import task_spec
-
-    scale = get_scale(args.scale)
-    # settings added after runs were committed enter only where they differ from their
-    # default, so that those runs keep their identity (and resume and are skipped as before)
-    later = {"task_options": task_options(args), "success_rule": task_spec(args.task).success_rule}
-    later = {k: v for k, v in later.items() if v not in ({}, "last_step")}
-    return {
-        "task": args.task, "agent": args.agent, "eta": spec.eta, "tau": spec.tau,
-        "seed": spec.seed, "scale": args.scale,
-        # the scale's own budgets (the run's effective ones are "loop"); the fields that name
-        # per-task exceptions stay out, so adding one never changes the identity of older runs
-        "scale_budgets": {k: v for k, v in to_dict(scale).items()
-                          if k not in ("epochs", "note", "paper_epoch_tasks")},
-        "loop": to_dict(run_loop_config(args, spec)),
-        "agent_config": to_dict(agent_config(args.agent)),
-        **later,
-    }
 
 
 # ---------------------------------------------------------------------------- folders
@@ -374,40 +331,6 @@ def resume(trainer, todo: list[RunFolder], states: list[dict[str, Any] | None], 
             trainer.load_run_state(r, s)
     if done:
         print(f"a2 train: resuming {len(todo)} run(s) after epoch {done}/{loop_cfg.epochs}", flush=True)
-
-
-def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, todo,
-             here: dict[str, Any]) -> dict[str, Any]:
-    """run.json of run ``f`` (``here``: the ``code_state`` of this start)."""
-    import numpy as np
-
-    from a2.config import agent_config, get_scale, to_dict
-
-    u = trainer.runs[0].u
-    cfg = run_loop_config(args, f.spec)
-    return {
-        "identity": f.ident,
-        "task": args.task, "agent": args.agent, "eta": f.spec.eta, "tau": f.spec.tau, "seed": f.spec.seed,
-        "adaptive_exploration": f.spec.tau is not None,
-        "scale": args.scale, "scale_note": get_scale(args.scale).note, "epochs": cfg.epochs,
-        "demo_episodes_per_cycle": cfg.n_demo_episodes(),
-        "loop": to_dict(cfg), "agent_config": to_dict(agent_config(args.agent)),
-        "env": {"n_subgoals": int(u.n_subgoals), "distance_threshold": float(u.distance_threshold),
-                "max_episode_steps": int(u.max_episode_steps),
-                "obs_dim": int(np.prod(u.observation_space["observation"].shape)),
-                "goal_dim": int(np.prod(u.observation_space["desired_goal"].shape)),
-                "action_space": repr(trainer.runs[0].env.action_space),
-                **({"n_substeps": int(u.n_substeps), "control_period_s": float(u.control_period)}
-                   if hasattr(u, "control_period") else {})},
-        "success_rule": trainer.success_rule,
-        "device": device, "threads": int(args.threads),
-        "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
-        "versions": versions(), "git_commit": here["git_commit"], "git_dirty": here["git_dirty"],
-        "code_digest": here["code_digest"],
-        "command": sys.argv, "host": platform.node(),
-        "wall_columns": list(WALL_COLUMNS), "resumed_from_epoch": resumed,
-        "code_history": code_history(f, resumed, here),
-    }
 
 
 def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | None = None,
