@@ -42,6 +42,12 @@ ceiling_seed: 0
 # Task snapshots (a2 render) for the paper sheet's task figure.
 render: false
 
+# A run whose training is estimated to take longer than this many hours of wall time stops
+# before its first job, saying so (the estimate: config/cost_table.csv per run, batches
+# costed with config/batch_speedup.csv, divided by the cores given with -j, or by the jobs
+# at once of --profile profiles/slurm). A working day by default; a dry run (-n) only warns.
+max_wall_hours: 8
+
 # Threads per training run (the rule's `threads:`; also OMP/MKL threads).
 train_threads: 1
 

@@ -111,6 +111,7 @@ def test_statistics():
     assert 0.2 <= lo < 0.4 < hi <= 0.6
 
 
+@pytest.mark.slow
 def test_stats_and_claims_end_to_end(tree, spec):
     write_synthetic(tree, "smoke", [11, 22, 33, 44, 55], epochs=12)
     tidy = pd.concat([aggregate.aggregate_panel(spec, p.id, "smoke", [11, 22, 33, 44, 55], False, tree)[0]

@@ -7,6 +7,7 @@ from conftest import REPO, copy_workflow, job_counts, snakemake
 
 
 NO_PROFILE = ("--workflow-profile", "none")
+pytestmark = pytest.mark.slow  # each redraw is a Snakemake run over committed results (15-40 s)
 
 
 def workflow_with_committed(tmp_path, runs, scale: str, tasks: str | list[str]):

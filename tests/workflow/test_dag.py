@@ -33,6 +33,7 @@ def test_variant_colours_are_one_per_variant(spec):
     assert names == {"vanilla", "AD", "ADAE"}
 
 
+@pytest.mark.slow
 def test_default_dry_run_plans_255_training_runs(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE)
     counts = job_counts(proc.stdout)
@@ -46,6 +47,7 @@ def test_default_dry_run_plans_255_training_runs(workdir):
     assert proc.stdout.index("This was a dry-run") < proc.stdout.index("training runs planned")
 
 
+@pytest.mark.slow
 def test_plan_counts_only_what_this_invocation_trains(workdir, fake_a2):
     cfg = ("--config", "scale=smoke", "seeds=[11,22]")
     proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", *cfg)
@@ -60,21 +62,27 @@ def test_plan_counts_only_what_this_invocation_trains(workdir, fake_a2):
     assert "6 finished" in proc.stdout
 
 
+@pytest.mark.slow
 def test_cost_table_gives_core_hour_estimate(workdir):
     rows = ["task,agent,scale,epochs,seconds_per_epoch,seconds_per_run"]
     for task, agent in {(r.task, r.agent) for r in figspec.load(workdir / "config/figures.yaml").runs([11])}:
         rows.append(f"{task},{agent},quick,6,60,360")
     (workdir / "config" / "cost_table.csv").write_text("\n".join(rows) + "\n")
-    proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scale=quick")
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scale=quick", "batch=none")
     assert "255 training runs planned" in proc.stdout
-    assert "25.5 core-hours" in proc.stdout  # 255 runs x 360 s
-    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick")
+    assert "25.5 core-hours" in proc.stdout  # 255 solo runs x 360 s
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick", "batch=none")
     assert "15 training runs planned" in proc.stdout and "1.5 core-hours" not in proc.stdout
     assert "1.50 core-hours" in proc.stdout  # fig4a alone: 15 runs x 360 s
+    # batched (the default, batch: variant): three 5-run DQN batches, each 2.45 times cheaper
+    # than its runs one by one (config/batch_speedup.csv)
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick")
+    assert "0.61 core-hours, about 0.61 h of wall time on 1 core (-j1)" in proc.stdout  # 15 x 360 s / 2.45
     proc = snakemake(workdir, "-n", *NO_PROFILE)  # paper rows absent
     assert "estimate unavailable" in proc.stdout
 
 
+@pytest.mark.slow
 def test_longest_training_batches_start_first(workdir):
     """A train job's priority is its estimated seconds, so on two cores quick's paper-sized
     GridDoorKey15 batches start at once instead of being left to run alone at the end."""
@@ -88,6 +96,7 @@ def test_longest_training_batches_start_first(workdir):
     assert min(int(prio[k]) for k in first) > 10 * max(int(v) for k, v in prio.items() if k not in first)
 
 
+@pytest.mark.slow
 def test_no_a2_on_path_stops_before_any_job(workdir):
     """Started from a shell without the environment (no `a2` on PATH), a run that needs the
     command stops at once with the fix, instead of every job failing on "command not found"."""
@@ -114,6 +123,7 @@ def test_no_a2_on_path_stops_before_any_job(workdir):
     assert not (workdir / "results" / "smoke" / "runs").exists()
 
 
+@pytest.mark.slow
 def test_finished_runs_of_older_budgets_stop_the_plan(workdir):
     """A finished quick run trained before quick's budgets changed (GridDoorKey15 then had 1
     cycle per epoch) must not be drawn as a run of today's quick: the plan stops and names it."""
@@ -136,6 +146,7 @@ def test_finished_runs_of_older_budgets_stop_the_plan(workdir):
     assert "14 training runs planned" in snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick").stdout
 
 
+@pytest.mark.slow
 def test_bad_config_value_stops_before_any_job(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scale=huge", check=False)
     assert proc.returncode != 0
@@ -150,6 +161,7 @@ def test_bad_config_value_stops_before_any_job(workdir):
     assert not (workdir / "results").exists()
 
 
+@pytest.mark.slow
 def test_restyling_never_retrains(workdir, fake_a2):
     """Train a small grid for real (fake a2), then edit the plotting code and labels."""
     cfg = ("--config", "scale=smoke", "seeds=[11,22]")
@@ -174,6 +186,7 @@ def test_restyling_never_retrains(workdir, fake_a2):
     assert "Nothing to be done" in proc.stdout + proc.stderr
 
 
+@pytest.mark.slow
 def test_partial_mode_trains_nothing_new(workdir, fake_a2):
     cfg = ("--config", "scale=smoke", "seeds=[11,22]")
     snakemake(workdir, "-j2", *NO_PROFILE, "results/smoke/runs/griddoorkey15-dqn/eta0-taunone/seed11/progress.csv",
@@ -188,6 +201,7 @@ def test_partial_mode_trains_nothing_new(workdir, fake_a2):
     assert tidy.count("\n") == 1 + 4  # header + 4 epochs of the single finished run
 
 
+@pytest.mark.slow
 def test_named_targets_exist(workdir, spec):
     rules = set(snakemake(workdir, "--list-rules", *NO_PROFILE).stdout.split())
     wanted = {"all", "fig3", "fig4", "subgoals", "stats", "claims", "cost", "report_assets", "paper", "runs",
@@ -219,6 +233,7 @@ def test_profiles_parse():
     assert slurm["executor"] == "slurm" and slurm["default-resources"]["cpus_per_task"] == 1
 
 
+@pytest.mark.slow
 def test_batch_modes_and_adding_a_seed_trains_only_the_new_runs(workdir, fake_a2):
     cfg = ("--config", "scale=smoke")
     for mode, jobs in (("variant", 3), ("panel", 1), ("none", 6)):
@@ -283,6 +298,7 @@ def test_bad_figure_declaration_stops_the_plan(workdir):
     assert "Invalid figure declaration" in out and "variants.vanilla.eta: 2 is not allowed" in out
 
 
+@pytest.mark.slow
 def test_negative_seed_is_named_as_such(workdir):
     for value in ("seeds=[-3]", "seeds=[11,x]", "seeds=-3"):
         proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", value, check=False)
@@ -292,6 +308,7 @@ def test_negative_seed_is_named_as_such(workdir):
         assert "not of type" not in out
 
 
+@pytest.mark.slow
 def test_report_embeds_what_exists_for_any_target(workdir, fake_a2):
     cfg = ("--config", "scale=smoke", "seeds=[11]")
     snakemake(workdir, "-j2", *NO_PROFILE, "fig4a", *cfg)  # one panel built, nothing else

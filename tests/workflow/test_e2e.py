@@ -17,6 +17,7 @@ import figspec
 SEEDS = [int(s) for s in os.environ.get("A2_E2E_SEEDS", "11").split(",")]
 
 
+@pytest.mark.slow
 @pytest.mark.e2e
 def test_smoke_scale_runs_the_whole_dag(tmp_path):
     spec = figspec.load(REPO / "config" / "figures.yaml")

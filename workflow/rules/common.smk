@@ -7,38 +7,24 @@ import shutil
 import sys
 from pathlib import Path
 
-import jsonschema
 import yaml
 from snakemake.utils import validate
 
 sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 import figspec  # noqa: E402  (workflow/scripts/figspec.py)
+import plancheck  # noqa: E402  (workflow/scripts/plancheck.py: the checks made before the first job)
 
 SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
 
 
 def _check_config(cfg):
-    """Stop before any job with one line per wrong key, naming the allowed values."""
-    schema = yaml.safe_load(SCHEMA.read_text())
-    errors = sorted(jsonschema.Draft202012Validator(schema).iter_errors(cfg), key=lambda e: list(e.absolute_path))
-    if not errors:
-        return
-    lines, seeds_said = [], False
-    for e in errors:
-        key = ".".join(str(p) for p in e.absolute_path) or "(top level)"
-        if e.absolute_path and e.absolute_path[0] == "seeds":
-            # one message for every way a seed list can be wrong (a seed, the list, its type)
-            if not seeds_said:
-                lines.append(f"  config key 'seeds': seeds must be non-negative whole numbers, each once, "
-                             f"e.g. --config seeds=[11,22,33]; got {cfg.get('seeds')!r}")
-            seeds_said = True
-            continue
-        if e.validator == "enum":
-            msg = f"{e.instance!r} is not allowed; allowed values: {', '.join(map(str, e.validator_value))}"
-        else:
-            msg = e.message
-        lines.append(f"  config key '{key}': {msg}")
-    raise ValueError("Invalid configuration (config/config.yaml or --config):\n" + "\n".join(lines))
+    """Stop before any job with one line per wrong key, naming the allowed values (and the
+    key meant, for a misspelt one); a message, not a traceback, and exit status 1."""
+    lines = plancheck.config_problems(cfg, yaml.safe_load(SCHEMA.read_text()))
+    if lines:
+        print("[a2] error: invalid configuration (config/config.yaml or --config):\n"
+              + "\n".join(f"  {line}" for line in lines), file=sys.stderr, flush=True)
+        sys.exit(1)
 
 
 # `--config seeds=[11,22]` arrives as a list of strings and `seeds=11` as one int: normalise.
@@ -73,6 +59,7 @@ if _STALE:
         + " ".join(_dirs[:3]) + (f" ... ({len(_dirs)} in all)" if len(_dirs) > 3 else ""))
 COST_TABLE_PATH = Path(workflow.basedir) / "config" / "cost_table.csv"
 COST_TABLE = figspec.read_cost_table(COST_TABLE_PATH)
+BATCH_SPEEDUPS = plancheck.read_speedups(Path(workflow.basedir) / "config" / "batch_speedup.csv")
 HAVE_LATEXMK = shutil.which("latexmk") is not None
 
 wildcard_constraints:
@@ -86,8 +73,8 @@ wildcard_constraints:
     fig="|".join(FIGURES),
 
 
-def _planned_train_runs():
-    """Runs of the training jobs this invocation will run (None before its DAG exists).
+def _planned_train_groups():
+    """The training jobs (batches) this invocation will run, None before its DAG exists.
 
     Only the DAG knows which targets were asked for, so this is read from it: each train
     rule is one batch of unfinished runs (TRAIN_GROUPS, workflow/rules/train.smk)."""
@@ -96,26 +83,40 @@ def _planned_train_runs():
         return None
     groups = {g.name: g for g in TRAIN_GROUPS}
     jobs = set(dag.needrun_jobs(exclude_finished=False)) | set(dag.finished_jobs)
-    names = sorted({job.rule.name for job in jobs if job.rule.name in groups})
-    return [r for name in names for r in groups[name].runs], len(names)
+    return [groups[name] for name in sorted({job.rule.name for job in jobs if job.rule.name in groups})]
+
+
+def _plan_cost(groups):
+    """(core-hours or None, pairs the cost table lacks, plancheck.Slots of this invocation)."""
+    core_hours, lacking = plancheck.batched_core_hours(groups, SCALE, COST_TABLE, BATCH_SPEEDUPS,
+                                                       config["train_threads"])
+    res = workflow.resource_settings
+    slots = plancheck.parallel_slots(workflow.dryrun, workflow.local_exec, res.cores, res.nodes)
+    return core_hours, lacking, slots
 
 
 def _announce():
-    """The [a2] plan of this invocation: training runs, jobs and core-hours; silent without a DAG."""
-    planned = _planned_train_runs()
-    if planned is None:
+    """The [a2] plan of this invocation: training runs, jobs, core-hours and wall time;
+    silent without a DAG. A dry run also says when a real run would stop (max_wall_hours)."""
+    groups = _planned_train_groups()
+    if groups is None:
         return
-    runs, jobs = planned
+    runs = [r for g in groups for r in g.runs]
     finished = sum(Path(r.progress(SCALE)).exists() for r in RUNS)
-    msg = [f"[a2] scale={SCALE}: {len(runs)} training runs planned by this invocation, in {jobs} "
+    msg = [f"[a2] scale={SCALE}: {len(runs)} training runs planned by this invocation, in {len(groups)} "
            f"train job(s) (the whole grid: {len(RUNS)} runs over {len(SPEC.panels)} panels and "
            f"{len(SEEDS)} seeds, shared runs counted once; {finished} finished)."]
-    core_hours, lacking = figspec.estimate_core_hours(runs, SCALE, COST_TABLE, config["train_threads"])
+    core_hours, lacking, slots = _plan_cost(groups)
     if not runs:
         pass  # nothing to train: no estimate to give
     elif core_hours is not None:
-        amount = f"{core_hours:,.1f}" if core_hours >= 10 else f"{core_hours:.2f}"
-        msg.append(f"[a2] estimated compute from config/cost_table.csv: {amount} core-hours.")
+        msg.append(f"[a2] estimated compute from config/cost_table.csv, batches costed with "
+                   f"config/batch_speedup.csv: {plancheck.hours(core_hours)} core-hours, about "
+                   f"{plancheck.hours(core_hours / slots.n)} h of wall time {slots.how}.")
+        if workflow.dryrun and core_hours / slots.n > config["max_wall_hours"]:
+            msg.append(f"[a2] that is above max_wall_hours={config['max_wall_hours']:g}: a real run of this "
+                       f"plan stops before its first job (ways on: {plancheck.QUICK}, {plancheck.SLURM}, "
+                       f"or --config max_wall_hours={math.ceil(core_hours / slots.n)}).")
     elif not COST_TABLE:
         msg.append("[a2] core-hour estimate unavailable: config/cost_table.csv is missing.")
     else:
@@ -128,6 +129,45 @@ def _announce():
                    "snakemake -j2 --config scale=quick")
     # the stream Snakemake itself uses: stdout for a dry run's job list, stderr for a real run
     print("\n".join(msg), file=sys.stdout if workflow.dryrun else sys.stderr, flush=True)
+
+
+def _check_wall_time():
+    """Stop a real run whose estimated wall time exceeds max_wall_hours, before its first job
+    (a plain `snakemake -j2` is the paper scale: weeks on a laptop, started without a word)."""
+    groups = _planned_train_groups()
+    if not groups:
+        return
+    core_hours, _, slots = _plan_cost(groups)
+    error = None if core_hours is None else plancheck.wall_limit_error(
+        core_hours, slots, config["max_wall_hours"], sum(len(g.runs) for g in groups))
+    if error:
+        print(error, file=sys.stderr, flush=True)
+        sys.exit(1)
+
+
+def _check_writable():
+    """Stop before the first job when a folder the jobs write (results, logs, figures) cannot
+    take a new file: one line naming it, instead of Snakemake's traceback from the first job."""
+    if workflow.dag is None:
+        return
+    files = [str(f) for job in workflow.dag.needrun_jobs()
+             for f in [*job.output, *job.log, *([job.benchmark] if job.benchmark else [])]]
+    error = plancheck.unwritable_folder(files, Path.cwd())
+    if error:
+        print(error, file=sys.stderr, flush=True)
+        sys.exit(1)
+
+
+def _explain_unknown_targets():
+    """After Snakemake's "No rule to produce fig4z", name the targets there are.
+
+    Snakemake has no hook for an unknown target (it fails while building the DAG, before
+    onstart), so this runs at exit and reads the targets from its DAG settings."""
+    targets = getattr(getattr(workflow, "dag_settings", None), "targets", None) or ()
+    unknown = plancheck.unknown_targets(targets, [r.name for r in workflow.rules], Path.cwd())
+    if unknown:
+        others = ["all", "stats", "claims", "cost", "runs", "ceilings", "paper", "report_assets"]
+        print(plancheck.unknown_target_message(unknown, FIGURES, PANELS, others), file=sys.stderr, flush=True)
 
 
 def _announce_after_dry_run():
@@ -158,10 +198,13 @@ if workflow.is_main_process:
     import atexit
 
     atexit.register(_announce_after_dry_run)
+    atexit.register(_explain_unknown_targets)
 
     onstart:
         _check_a2_command()
+        _check_writable()
         _announce()  # a real run: the plan, once the DAG is known and before the first job
+        _check_wall_time()
 
 
 # -- report-only invocations ------------------------------------------------------

@@ -55,6 +55,11 @@ properties:
   render:
     type: boolean
     default: false
+  max_wall_hours:
+    description: "a run whose training is estimated (config/cost_table.csv, config/batch_speedup.csv) to take longer than this many hours of wall time with the cores given (-j) or the cluster jobs at once (--profile profiles/slurm) stops before its first job; a dry run only says so"
+    type: number
+    exclusiveMinimum: 0
+    default: 8
   train_threads:
     type: integer
     minimum: 1

@@ -1,0 +1,222 @@
+"""What the workflow checks before its first job (workflow/scripts/plancheck.py, common.smk):
+the plan's cost against max_wall_hours, writable folders, misspelt config keys and targets."""
+
+from __future__ import annotations
+
+import errno
+import os
+import re
+import tempfile
+from pathlib import Path
+
+import pytest
+
+from conftest import snakemake
+
+import figspec
+import plancheck
+
+NO_PROFILE = ("--workflow-profile", "none")
+ESTIMATE = re.compile(r"batch_speedup\.csv: ([\d,.]+) core-hours, about ([\d,.]+) h of wall time")
+
+# The quick DAG measured on a fresh clone with `snakemake -j2 --config scale=quick` on the
+# 2-core development machine (README, "What quick shows"): the train jobs' benchmark files
+# add up to 5,610 core-seconds, the whole DAG took 2,860 s of wall time.
+QUICK_TRAIN_CORE_S = 5610
+QUICK_WALL_S = 2860
+
+
+def _estimate(stdout: str) -> tuple[float, float]:
+    found = ESTIMATE.search(stdout)
+    assert found, stdout[-2000:]
+    return tuple(float(x.replace(",", "")) for x in found.groups())
+
+
+# -- the estimate ------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_quick_estimate_is_within_30_percent_of_the_measured_quick_dag(workdir):
+    """Batches costed with config/batch_speedup.csv land near what the quick DAG measured;
+    the solo-run estimate (one run per job: batch=none) was 2.3 times too high."""
+    proc = snakemake(workdir, "-n", "-j2", *NO_PROFILE, "--config", "scale=quick")
+    assert "255 training runs planned by this invocation, in 51 train job(s)" in proc.stdout
+    core_hours, wall_hours = _estimate(proc.stdout)
+    assert core_hours == pytest.approx(QUICK_TRAIN_CORE_S / 3600, rel=0.30)
+    # training is most of the DAG's wall time; -j2 halves the core-hours
+    assert wall_hours == pytest.approx(core_hours / 2, abs=0.01)
+    assert wall_hours == pytest.approx(QUICK_WALL_S / 3600, rel=0.30)
+    solo, _ = _estimate(snakemake(workdir, "-n", "-j2", *NO_PROFILE, "--config", "scale=quick",
+                                  "batch=none").stdout)
+    assert solo > 2 * QUICK_TRAIN_CORE_S / 3600  # solo costs: what batching saves is real
+    assert "stops before its first job" not in proc.stdout
+
+
+def test_batch_speedup_interpolates_the_measured_sizes():
+    table = plancheck.read_speedups(Path(__file__).resolve().parents[2] / "config/batch_speedup.csv")
+    assert set(table) == {"dqn", "ddpg", "sac"}
+    assert plancheck.speedup(table, "dqn", 1) == 1.0
+    assert plancheck.speedup(table, "dqn", 5) == pytest.approx(2.45)
+    assert plancheck.speedup(table, "dqn", 3) == pytest.approx(1 + 1.45 / 2)
+    assert plancheck.speedup(table, "dqn", 10) == pytest.approx((2.45 + 3.10) / 2)
+    assert plancheck.speedup(table, "dqn", 55) == pytest.approx(3.10)  # the largest size measured
+    assert plancheck.speedup(table, "ppo", 5) == 1.0  # not measured: costed as solo runs
+    assert plancheck.read_speedups("/nonexistent.csv") == {}
+
+
+def test_batched_core_hours_divide_solo_costs_by_the_speedup():
+    runs = tuple(figspec.Run("griddoorkey15", "dqn", "0", "none", s) for s in (1, 2, 3, 4, 5))
+    group = figspec.TrainGroup("griddoorkey15", "dqn", runs, "eta0-taunone")
+    solo = figspec.TrainGroup("chestpush", "ddpg", (figspec.Run("chestpush", "ddpg", "0", "none", 1),), "x")
+    table = {("griddoorkey15", "dqn", "quick"): {"seconds_per_run": 720.0},
+             ("chestpush", "ddpg", "quick"): {"seconds_per_run": 360.0}}
+    speedups = {"dqn": [(1, 1.0), (5, 2.0)]}
+    hours, missing = plancheck.batched_core_hours([group, solo], "quick", table, speedups, threads=1)
+    assert missing == [] and hours == pytest.approx((5 * 720 / 2 + 360) / 3600)
+    assert plancheck.batched_core_hours([group], "quick", table, speedups, threads=2)[0] == pytest.approx(1.0)
+    assert plancheck.batched_core_hours([solo], "smoke", table, speedups) == (None, [("chestpush", "ddpg")])
+
+
+@pytest.mark.parametrize("dryrun, local, cores, nodes, n, how", [
+    (False, True, 2, None, 2, "on 2 cores (-j2)"),           # snakemake -j2
+    (False, True, 1, None, 1, "on 1 core (-j1)"),
+    (True, True, 1, 2, 2, "with 2 jobs at once (-j2)"),     # snakemake -n -j2: Snakemake sets cores 1
+    (True, True, 2, None, 2, "on 2 cores (-j2)"),           # snakemake -n with profiles/default
+    (True, True, 2, 300, 300, "with 300 jobs at once (-j300)"),  # -n --profile profiles/slurm
+    (False, False, 2, 300, 300, "with 300 cluster jobs at once (jobs: 300)"),  # --profile profiles/slurm
+])
+def test_parallel_slots_follow_cores_or_cluster_jobs(dryrun, local, cores, nodes, n, how):
+    slots = plancheck.parallel_slots(dryrun, local, cores, nodes)
+    assert (slots.n, slots.how) == (n, how)
+
+
+def test_wall_limit_message_names_the_estimate_and_the_ways_on():
+    slots = plancheck.parallel_slots(False, True, 2, None)
+    assert plancheck.wall_limit_error(16.0, slots, 8, 10) is None  # 8 h on 2 cores: fits
+    msg = plancheck.wall_limit_error(1409.0, slots, 8, 255)
+    assert msg.startswith("[a2] error: this plan does not finish in max_wall_hours=8: 255 training runs")
+    assert "1,409.0 core-hours, about 704.5 h of wall time on 2 cores (-j2)" in msg
+    assert "snakemake -j2 --config scale=quick" in msg and "snakemake --profile profiles/slurm" in msg
+    assert "snakemake -j2 --config max_wall_hours=705" in msg and "Nothing was started" in msg
+
+
+# -- max_wall_hours in the workflow ----------------------------------------------
+
+def test_plain_run_stops_before_its_first_job(workdir, fake_a2):
+    """`snakemake -j2` is the paper scale (weeks on 2 cores): it stops with the estimate and
+    the ways on, before any job (the fake a2 would train in an instant if it started)."""
+    proc = snakemake(workdir, "-j2", *NO_PROFILE, check=False)
+    assert proc.returncode == 1
+    err = proc.stderr
+    assert "[a2] error: this plan does not finish in max_wall_hours=8: 255 training runs" in err
+    core_hours, wall_hours = (float(x.replace(",", "")) for x in re.search(
+        r"estimated at ([\d,.]+) core-hours, about ([\d,.]+) h of wall time on 2 cores \(-j2\)", err).groups())
+    assert 1000 < core_hours < 1700 and wall_hours == pytest.approx(core_hours / 2, abs=0.1)
+    for way in ("snakemake -j2 --config scale=quick", "snakemake --profile profiles/slurm",
+                f"snakemake -j2 --config max_wall_hours={int(wall_hours) + 1}"):
+        assert way in err
+    assert "Traceback" not in err and not (workdir / "results").exists()
+
+
+@pytest.mark.slow
+def test_dry_run_prints_the_plan_and_says_a_real_run_would_stop(workdir):
+    proc = snakemake(workdir, "-n", "-j2", *NO_PROFILE)
+    assert proc.returncode == 0 and "Job stats" in proc.stdout
+    assert "h of wall time with 2 jobs at once (-j2)" in proc.stdout
+    assert "above max_wall_hours=8: a real run of this plan stops before its first job" in proc.stdout
+    # on a cluster the profile's 300 jobs at once share the core-hours: no stop
+    proc = snakemake(workdir, "-n", "--profile", "profiles/slurm")
+    assert "with 300 jobs at once (-j300)" in proc.stdout and "stops before" not in proc.stdout
+
+
+@pytest.mark.slow
+def test_max_wall_hours_sets_the_limit(workdir, fake_a2):
+    cfg = ("fig4a", "--config", "scale=smoke", "seeds=[11]")
+    proc = snakemake(workdir, "-j2", *NO_PROFILE, *cfg, "max_wall_hours=0.0001", check=False)
+    assert proc.returncode == 1 and "does not finish in max_wall_hours=0.0001: 3 training runs" in proc.stderr
+    assert not (workdir / "results" / "smoke" / "runs").exists()
+    snakemake(workdir, "-j2", *NO_PROFILE, *cfg)  # the default working day: a smoke panel runs
+    assert (workdir / "figures" / "smoke" / "fig4a.png").exists()
+    proc = snakemake(workdir, "-n", *NO_PROFILE, *cfg, "max_wall_hours=0", check=False)
+    assert proc.returncode == 1 and "config key 'max_wall_hours'" in proc.stderr
+
+
+# -- folders that cannot be written ------------------------------------------------
+
+def test_results_that_is_no_folder_stops_with_one_line(workdir, fake_a2):
+    (workdir / "results").write_text("not a folder\n")
+    proc = snakemake(workdir, "-j2", *NO_PROFILE, "fig4a", "--config", "scale=smoke", "seeds=[11]", check=False)
+    assert proc.returncode == 1
+    line = next(ln for ln in proc.stderr.splitlines() if ln.startswith("[a2] error"))
+    assert line.startswith("[a2] error: cannot write in results (a file, not a folder), where this run writes results/")
+    assert "move that file aside" in line and "Traceback" not in proc.stderr
+
+
+@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0, reason="root writes in a read-only folder")
+def test_read_only_results_stops_with_one_line(workdir, fake_a2):
+    (workdir / "results").mkdir()
+    (workdir / "results").chmod(0o555)
+    try:
+        proc = snakemake(workdir, "-j2", *NO_PROFILE, "fig4a", "--config", "scale=smoke", "seeds=[11]",
+                         check=False)
+    finally:
+        (workdir / "results").chmod(0o755)
+    assert proc.returncode == 1
+    assert "[a2] error: cannot write in results (Permission denied)" in proc.stderr
+    assert "chmod -R u+w results" in proc.stderr and "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("code, reason, fix", [
+    (errno.EACCES, "Permission denied", "chmod -R u+w results/smoke/logs"),
+    (errno.EROFS, "Read-only file system", "chmod -R u+w results/smoke/logs"),
+    (errno.ENOSPC, "No space left on device", "free space on its disk"),
+])
+def test_unwritable_folder_names_the_folder_and_the_fix(tmp_path, monkeypatch, code, reason, fix):
+    (tmp_path / "results/smoke/logs").mkdir(parents=True)
+    files = ["results/smoke/logs/train/a.log", "figures/smoke/fig4a.png"]
+    assert plancheck.unwritable_folder(files, tmp_path) is None  # both writable (figures/ made later)
+    real = tempfile.mkstemp
+
+    def refuse(*args, dir=None, **kw):
+        if Path(dir).name == "logs":
+            raise OSError(code, os.strerror(code))
+        return real(*args, dir=dir, **kw)
+
+    monkeypatch.setattr(plancheck.tempfile, "mkstemp", refuse)
+    msg = plancheck.unwritable_folder(files, tmp_path)
+    assert msg.startswith(f"[a2] error: cannot write in results/smoke/logs ({reason}), where this run "
+                          f"writes results/smoke/logs/train/a.log")
+    assert fix in msg and "\n" not in msg and not list((tmp_path / "results/smoke/logs").iterdir())
+
+
+# -- config keys and targets -------------------------------------------------------
+
+def test_misspelt_config_key_suggests_the_key_meant(workdir):
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scael=smoke", check=False)
+    assert proc.returncode == 1
+    assert "'scael' is not a config key; did you mean 'scale'?" in proc.stderr
+    assert "Additional properties" not in proc.stderr and 'File "' not in proc.stderr
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "max_wall_hour=100", "zzz=1", check=False)
+    assert "'max_wall_hour' is not a config key; did you mean 'max_wall_hours'?" in proc.stderr
+    assert "'zzz' is not a config key; known keys: scale, seeds," in proc.stderr
+
+
+def test_config_problems_suggest_nested_keys_too():
+    import yaml
+
+    schema = yaml.safe_load((Path(plancheck.__file__).parents[1] / "schemas/config.schema.yaml").read_text())
+    cfg = {"scale": "quick", "seeds": [11], "band": "minmax", "smoothing_window": 5, "allow_partial": False,
+           "ceiling_episodes": {"paper": 1, "early": 1, "quick": 1, "smoke": 1, "smok": 2}}
+    assert plancheck.config_problems(cfg, schema) == [
+        "under 'ceiling_episodes': 'smok' is not a config key; did you mean 'smoke'?"]
+
+
+def test_unknown_target_lists_the_figure_targets(workdir):
+    proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4z", "--config", "scale=smoke", check=False)
+    assert proc.returncode == 1
+    assert "[a2] 'fig4z' is not a target; did you mean fig4" in proc.stderr
+    listing = next(ln for ln in proc.stderr.splitlines() if ln.startswith("[a2] figure targets:"))
+    assert listing.startswith("[a2] figure targets: fig3 fig4 subgoals; panels: fig3a ")
+    assert "fig4i" in listing and "others: all stats claims" in listing
+    assert "Targets go before --config" in listing
+    # known targets, files and paths are not questioned
+    assert plancheck.unknown_targets(["fig4a", "results/x.csv", "Snakefile"], ["fig4a"], workdir) == []
