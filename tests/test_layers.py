@@ -9,7 +9,7 @@ A2 = Path(__file__).resolve().parents[1] / "a2"
 LAYERS = {
     "base": ("a2.errors", "a2.files"),
     "core": ("a2.config", "a2.nets", "a2.normalizer", "a2.explore", "a2.buffer", "a2.demo", "a2.agents",
-             "a2.loop"),
+             "a2.episode", "a2.loop"),
     "envs": ("a2.envs",),
     "runs": ("a2.runs",),
     "commands": ("a2.cli", "a2.render", "a2.__main__"),

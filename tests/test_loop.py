@@ -202,12 +202,12 @@ def _walk(ep, target, steps=None):
 
 
 def test_hold_steps_count_only_steps_on_the_last_goal_once_it_is_active():
-    from a2.loop import _Episode
+    from a2.episode import Episode
 
     tr = make()
     run = tr.runs[0]
     run.env = run.u = PointReachEnv(max_episode_steps=60)
-    ep = _Episode(run, seed=5, guide_upto=1, train=False)
+    ep = Episode(run, seed=5, guide_upto=1, train=False)
     way, goal = (ep.info["subgoal_goals"][i].copy() for i in (0, 1))
     _walk(ep, goal)            # on the final goal while the waypoint is active: not counted
     _walk(ep, goal, steps=2)
@@ -257,7 +257,7 @@ def test_on_the_grid_both_rules_agree_on_the_final_goal_but_not_on_a_walked_thro
     curves are the same by either); the scripted solver walks on over the key cell, so a
     guided test of the key alone succeeds by the release's rule and not by ours."""
     from a2.envs import make, make_solver
-    from a2.loop import _Episode
+    from a2.episode import Episode
 
     env = make("griddoorkey15")
     tr = Trainer.solo(env, "dqn", agent_config("dqn"), LoopConfig(test_episodes=1), seed=3)
@@ -265,7 +265,7 @@ def test_on_the_grid_both_rules_agree_on_the_final_goal_but_not_on_a_walked_thro
     finals, keys = [], []
     for seed in range(20):
         for guide, out in ((None, finals), (0, keys)):
-            ep = _Episode(run, seed, guide, train=False)
+            ep = Episode(run, seed, guide, train=False)
             solver.reset()
             while not ep.step(solver.act(ep.obs)):
                 pass
