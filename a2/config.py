@@ -9,7 +9,7 @@ episodes); it never changes the method. ``paper`` is the specification exactly.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any
+from typing import Any, ClassVar
 
 # --------------------------------------------------------------------------- agents
 
@@ -30,12 +30,16 @@ class CommonConfig:
     """Lower clip of the bootstrapped TD target (about -1 / (1 - gamma))."""
     target_clip_high: float = 0.0
     """Upper clip of the TD target (rewards are never positive)."""
+    discrete: ClassVar[bool] = False
+    """The agent acts in discrete action spaces (the grid tasks) or in [-1, 1] boxes (the robot
+    tasks); a class constant, not a hyper-parameter (no field: the run identity is unchanged)."""
 
 
 @dataclass(frozen=True)
 class DQNConfig(CommonConfig):
     """DQN: epsilon-greedy, one Q network plus target, Huber loss, no input normalisation."""
 
+    discrete: ClassVar[bool] = True
     hidden: tuple[int, ...] = (64, 128, 64)
     """Hidden layer widths of the Q network (ReLU)."""
     eps_start: float = 1.0
@@ -93,6 +97,9 @@ AGENT_CONFIGS: dict[str, type[CommonConfig]] = {
     "ddpg": DDPGConfig,
     "sac": SACConfig,
 }
+"""The agents, by the name the command line, figures.yaml and the run folders use: the one list."""
+
+AGENTS: tuple[str, ...] = tuple(AGENT_CONFIGS)
 
 # --------------------------------------------------------------------------- loop
 
@@ -266,7 +273,7 @@ def field_docs(cls: type) -> dict[str, str]:
 
 
 __all__ = [
-    "AGENT_CONFIGS", "CommonConfig", "DDPGConfig", "DQNConfig", "LoopConfig", "PAPER_EPOCHS",
+    "AGENTS", "AGENT_CONFIGS", "CommonConfig", "DDPGConfig", "DQNConfig", "LoopConfig", "PAPER_EPOCHS",
     "SACConfig", "SCALES", "Scale", "agent_config", "field_docs", "get_scale",
     "loop_config", "to_dict",
 ]

@@ -25,15 +25,16 @@ variants:
   adae_tau0.9: {eta: 0.75, tau: 0.9, name: ADAE,    label: 'ADAE, $\tau_S$ = 0.9',   color: "#17becf"}
   adae_tau1:   {eta: 0.75, tau: 1.0, name: ADAE,    label: 'ADAE, $\tau_S$ = 1.0',   color: "#393b79"}
 
-# Human-readable task names (panel titles). Subgoal names come from the task registry
-# (a2.envs.TASKS), where the tasks are defined.
+# Human-readable task names (panel titles). What a task is (its kind: grid or robot, its
+# actions, its subgoals' names) comes from the task registry (a2.envs.TASKS), where the
+# tasks are defined; which agents fit it, from a2.config.AGENT_CONFIGS.
 tasks:
-  griddoorkey15: {title: GridDoorKey15, kind: grid}
-  griddoorkey25: {title: GridDoorKey25, kind: grid}
-  griddoorkey35: {title: GridDoorKey35, kind: grid}
-  chestpush: {title: ChestPush, kind: robot}
-  chestpickandplace: {title: ChestPickAndPlace, kind: robot}
-  blockstack: {title: BlockStack, kind: robot}
+  griddoorkey15: {title: GridDoorKey15}
+  griddoorkey25: {title: GridDoorKey25}
+  griddoorkey35: {title: GridDoorKey35}
+  chestpush: {title: ChestPush}
+  chestpickandplace: {title: ChestPickAndPlace}
+  blockstack: {title: BlockStack}
 
 figures:
   fig3:

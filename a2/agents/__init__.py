@@ -31,6 +31,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
+from a2.config import AGENTS as _AGENT_NAMES
 from a2.nets import init_generators
 from a2.normalizer import StackedNormalizer
 
@@ -181,7 +182,8 @@ def load_optim_run_state(opt: torch.optim.Optimizer, r: int, s: dict[str, Any] |
         st["exp_avg_sq"][r].copy_(m2)
 
 
-AGENTS = ("dqn", "ddpg", "sac")
+AGENTS = _AGENT_NAMES
+"""The agents' names (one list: ``a2.config.AGENT_CONFIGS``)."""
 
 
 def agent_class(name: str) -> type[Agent]:

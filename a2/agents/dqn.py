@@ -13,13 +13,14 @@ import torch
 from torch import nn
 
 from a2.agents import Agent
+from a2.config import DQNConfig
 from a2.explore import dqn_epsilon_decay, eq1_dqn_epsilon
 from a2.nets import NumpyStackedMLP, StackedMLP, adam, polyak_update
 
 
 class DQNAgent(Agent):
     name = "dqn"
-    discrete = True
+    discrete = DQNConfig.discrete
     release_min_hold = (1, 1)
     """The release's DQN tests count a success when the goal was achieved on any step."""
 

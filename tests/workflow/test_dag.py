@@ -275,8 +275,10 @@ FIG4A = "a: {task: griddoorkey15,     agent: dqn,  study: general, variants: [va
      "figures.fig4.panels.a.agent: dqn cannot train chestpush (a robot task); allowed: ddpg or sac"),
     ("b: {task: chestpush,     agent: ddpg", "b: {task: griddoorkey15, agent: ddpg",
      "figures.fig3.panels.b.agent: ddpg cannot train griddoorkey15 (a grid task); allowed: dqn"),
-    ("chestpush: {title: ChestPush, kind: robot}", "chestpush: {title: ChestPush, kind: arm}",
-     "tasks.chestpush.kind: 'arm' is not allowed; allowed: grid (DQN) or robot (DDPG, SAC)"),
+    ("chestpush: {title: ChestPush}", "chestpush: {title: ChestPush, kind: robot}",
+     "tasks.chestpush: unknown field(s) 'kind'; allowed: title"),  # a task's kind is the registry's
+    ("chestpush: {title: ChestPush}", "chestpush: {title: ChestPush}\n  chestpull: {title: ChestPull}",
+     "tasks.chestpull: not a task of the paper's; allowed: griddoorkey15"),
     ("variants: [vanilla, ad, adae]}", "variants: [vanilla, ad, adea]}", "unknown variant(s) ['adea']"),
 ])
 def test_figure_declaration_is_checked_as_a_whole(workdir, old, new, msg):

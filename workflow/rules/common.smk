@@ -13,6 +13,7 @@ from snakemake.utils import validate
 sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
 import figspec  # noqa: E402  (workflow/scripts/figspec.py)
 import plancheck  # noqa: E402  (workflow/scripts/plancheck.py: the checks made before the first job)
+from a2.config import AGENT_CONFIGS  # noqa: E402  (the one list of agents)
 
 SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -65,7 +66,7 @@ HAVE_LATEXMK = shutil.which("latexmk") is not None
 wildcard_constraints:
     scale="|".join(figspec.SCALES),
     task="[a-z0-9]+",
-    agent="dqn|ddpg|sac",
+    agent="|".join(AGENT_CONFIGS),
     eta=r"[0-9.]+",
     tau=r"none|[0-9.]+",
     seed=r"\d+",

@@ -41,22 +41,19 @@ properties:
           type: string
           minLength: 1
   tasks:
-    description: "a mapping: task name -> {title, kind}"
+    description: "a mapping: task name (one of a2.envs.TASKS) -> {title}"
     type: object
     minProperties: 1
     additionalProperties:
-      description: "a task: {title, kind}"
+      description: "a task: {title}; its kind and subgoals come from the task registry"
       type: object
       additionalProperties: false
-      required: [title, kind]
+      required: [title]
       properties:
         title:
           description: "panel title: a non-empty string"
           type: string
           minLength: 1
-        kind:
-          description: "grid (DQN) or robot (DDPG, SAC)"
-          enum: [grid, robot]
   figures:
     description: "a mapping: figure id -> {title, columns, legend, panels}"
     type: object

@@ -18,7 +18,10 @@ import yaml
 from a2.runs.folder import read_info
 from a2.runs.layout import PROGRESS, group_dirname, number, run_relpath, variant_dirname
 
-SCALES = ("paper", "early", "quick", "smoke")
+from a2.config import AGENT_CONFIGS, SCALES as _SCALES  # noqa: E402  (the registries)
+
+SCALES = tuple(_SCALES)
+"""The scales' names (one list: ``a2.config.SCALES``)."""
 
 num = number
 """Canonical text of an eta / tau value as it appears in paths and on the command line."""
@@ -191,8 +194,20 @@ class FigureSpec:
 # -- reading and checking config/figures.yaml ----------------------------------
 
 SCHEMA = Path(__file__).resolve().parents[1] / "schemas" / "figures.schema.yaml"
-AGENT_KIND = {"dqn": "grid", "ddpg": "robot", "sac": "robot"}
-"""The task kind each agent can act in (DQN: discrete grid actions; DDPG, SAC: continuous)."""
+
+
+def task_kind(task: str) -> str:
+    """grid | robot: the task registry's word for it (``a2.envs.TASKS``), read nowhere else."""
+    from a2.envs import TASKS
+
+    return TASKS[task].kind
+
+
+def agents_for(task: str) -> list[str]:
+    """The agents that can act in ``task``: their action kind (``a2.config``) is the task's."""
+    from a2.envs import TASKS
+
+    return [a for a, cfg in AGENT_CONFIGS.items() if cfg.discrete == TASKS[task].discrete]
 
 
 class UniqueKeyLoader(yaml.SafeLoader):
@@ -249,7 +264,10 @@ def schema_problems(raw: object) -> list[str]:
 
 def link_problems(raw: dict) -> list[str]:
     """Rules between sections: known variants and tasks, the agent fits the task's kind."""
-    lines = []
+    from a2.envs import PAPER_TASKS
+
+    lines = [f"tasks.{t}: not a task of the paper's; allowed: {', '.join(PAPER_TASKS)} (a2.envs.TASKS)"
+             for t in raw["tasks"] if t not in PAPER_TASKS]
     for fig, f in raw["figures"].items():
         studies = {p["study"] == "subgoals" for p in f["panels"].values()}
         if len(studies) > 1:
@@ -263,12 +281,12 @@ def link_problems(raw: dict) -> list[str]:
                 lines.append(f"{key}.variants: unknown variant(s) {unknown}; allowed: the ids of the "
                              f"variants: section ({', '.join(raw['variants'])})")
             task = raw["tasks"].get(p["task"])
-            if task is None:
+            if task is None or p["task"] not in PAPER_TASKS:
                 lines.append(f"{key}.task: unknown task {p['task']!r}; allowed: {', '.join(raw['tasks'])}")
-            elif AGENT_KIND[p["agent"]] != task["kind"]:
-                fits = [a for a, k in AGENT_KIND.items() if k == task["kind"]]
-                lines.append(f"{key}.agent: {p['agent']} cannot train {p['task']} (a {task['kind']} task); "
-                             f"allowed: {' or '.join(fits)}")
+            elif p["agent"] not in agents_for(p["task"]):
+                fits = agents_for(p["task"])
+                lines.append(f"{key}.agent: {p['agent']} cannot train {p['task']} (a {task_kind(p['task'])} "
+                             f"task); allowed: {' or '.join(fits)}")
     return lines
 
 
@@ -301,7 +319,7 @@ def load(path: str | Path) -> FigureSpec:
             t = tasks[p["task"]]
             panels.append(Panel(fig, letter, p["task"], p["agent"], p["study"],
                                 tuple(variants[v] for v in p["variants"]),
-                                f"{t['title']}-{p['agent'].upper()}", t["kind"]))
+                                f"{t['title']}-{p['agent'].upper()}", task_kind(p["task"])))
     return FigureSpec(variants, tasks, raw["figures"], panels)
 
 
