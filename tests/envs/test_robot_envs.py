@@ -283,3 +283,22 @@ def test_control_period_defaults_to_ours_and_rejects_nonsense():
     env.close()
     with pytest.raises(ValueError, match="n_substeps"):
         make("chestpush", n_substeps=0)
+
+
+def test_named_observation_parts_are_the_state_they_name(task_env):
+    """The solvers read the observation by name (``observation_slices``), not by offset."""
+    task, env = task_env
+    u = env.unwrapped
+    obs, _ = env.reset(seed=3)
+    obs, *_ = env.step(np.full(env.action_space.shape, 0.5, np.float32))
+    o, parts = obs["observation"], u.obs_slices
+    np.testing.assert_allclose(o[parts["grip"]], u.grip_pos, atol=1e-6)
+    for k in range(u.n_blocks):
+        np.testing.assert_allclose(o[parts[f"block{k}"]], u.block_pos[k], atol=1e-6)
+        np.testing.assert_allclose(o[parts[f"block{k}_rel"]], u.block_pos[k] - u.grip_pos, atol=1e-6)
+    if u.has_chest:
+        assert o[parts["chest_joint"]][0] == pytest.approx(u.joint_pos, abs=1e-6)
+    if u.grasping:
+        assert o[parts["width"]][0] == pytest.approx(u.width, abs=1e-6)
+    np.testing.assert_allclose(o[parts["lead"]], u._target - u.grip_pos, atol=1e-6)
+    assert sum(s.stop - s.start for s in parts.values()) == u.obs_dim

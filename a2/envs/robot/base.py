@@ -177,6 +177,8 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
         gdim = obs["achieved_goal"].shape[0]
         self.goal_dim = gdim
         self.obs_dim = obs["observation"].shape[0]
+        self.obs_slices = self.observation_slices()
+        assert max(s.stop for s in self.obs_slices.values()) == self.obs_dim, "observation layout out of date"
         box = lambda n: gym.spaces.Box(-np.inf, np.inf, (n,), dtype=np.float32)  # noqa: E731
         self.observation_space = gym.spaces.Dict(
             {"observation": box(self.obs_dim), "achieved_goal": box(gdim), "desired_goal": box(gdim)}
@@ -186,6 +188,25 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
     def control_period(self) -> float:
         """Simulated seconds per env step (``timestep * n_substeps``)."""
         return self.timestep * self.n_substeps
+
+    def observation_slices(self) -> dict[str, slice]:
+        """The named parts of the observation vector, in the order ``_read_state`` and ``_obs``
+        write them: gripper position and velocity, finger width and its rate (grasping tasks),
+        per block k its position, position relative to the gripper, Euler angles, linear and
+        angular velocity, the chest's joint position and velocity, and the commanded point's lead."""
+        sizes = [("grip", 3), ("grip_vel", 3)]
+        if self.grasping:
+            sizes += [("width", 1), ("width_vel", 1)]
+        for k in range(self.n_blocks):
+            sizes += [(f"block{k}{part}", 3) for part in ("", "_rel", "_euler", "_vel", "_ang_vel")]
+        if self.has_chest:
+            sizes += [("chest_joint", 1), ("chest_joint_vel", 1)]
+        sizes += [("lead", 3)]
+        out, at = {}, 0
+        for name, n in sizes:
+            out[name] = slice(at, at + n)
+            at += n
+        return out
 
     # ------------------------------------------------------------------ subclass hooks
     def _build_scene(self) -> None:

@@ -83,15 +83,14 @@ class BlockStackSolver(ScriptedSolver):
     use_command_model = True
 
     def act(self, obs) -> np.ndarray:
-        grip = obs["observation"][0:3].astype(np.float64)
-        return self.track(grip, self._act(obs))
+        return self.track(self.parts(obs)["grip"], self._act(obs))
 
     def _act(self, obs) -> np.ndarray:
         e = self.env
-        o = obs["observation"].astype(np.float64)
-        grip, width = o[0:3], o[6]
-        self.vel = o[3:6]
-        blocks = [o[8:11], o[23:26]]
+        p = self.parts(obs)
+        grip, width = p["grip"], p["width"]
+        self.vel = p["grip_vel"]
+        blocks = [p["block0"], p["block1"]]
         a, top = int(e.order[0]), int(e.order[1])
         steps = (self._over, self._down, self._close, self._carry, self._lower, self._release)
         for _ in range(10):

@@ -108,9 +108,9 @@ class ChestPickAndPlaceSolver(ScriptedSolver):
     """Scripted: push the lid's knob open -> over the block -> grasp -> lift -> above the chest -> drop."""
 
     def act(self, obs) -> np.ndarray:
-        o = obs["observation"].astype(np.float64)
-        grip, width, block, lid = o[0:3], o[6], o[8:11], o[23]
-        self.vel = o[3:6]
+        p = self.parts(obs)
+        grip, width, block, lid = p["grip"], p["width"], p["block0"], p["chest_joint"]
+        self.vel = p["grip_vel"]
         knob_side = np.array([CHEST_XY[0], KNOB_Y - KNOB[1] / 2 - 0.034, KNOB_Z + 0.004])
         g = 1.0  # gripper command
         for _ in range(10):

@@ -116,7 +116,7 @@ class ChestPushSolver(ScriptedSolver):
         return self.toward(grip, target, gain, cap).astype(np.float32)
 
     def act(self, obs) -> np.ndarray:
-        return self.track(obs["observation"][0:3].astype(np.float64), self._act(obs))
+        return self.track(self.parts(obs)["grip"], self._act(obs))
 
     def hold(self, grip: np.ndarray, back) -> np.ndarray:
         """Bring the commanded point back to (just behind) the gripper, so the arm stops."""
@@ -126,9 +126,9 @@ class ChestPushSolver(ScriptedSolver):
 
     def _act(self, obs) -> np.ndarray:
         e = self.env
-        o = obs["observation"]
-        grip, block, door = o[0:3].astype(np.float64), o[6:9].astype(np.float64), float(o[21])
-        self.vel = o[3:6].astype(np.float64)
+        p = self.parts(obs)
+        grip, block, door = p["grip"], p["block0"], p["chest_joint"]
+        self.vel = p["grip_vel"]
         knob_side = np.array([KNOB_X - 0.004, KNOB_Y - KNOB[1] / 2 - 0.04, KNOB_Z])
         for _ in range(6):
             if self.phase == 0:  # to the left of the knob, low

@@ -26,6 +26,12 @@ class ScriptedSolver:
         self.wait = 0
         self.cmd = None
 
+    def parts(self, obs) -> dict[str, np.ndarray | float]:
+        """The observation's named parts (``RobotGoalEnv.observation_slices``) as float64; a part
+        of one entry (a finger width, the chest's joint) as a float."""
+        o = np.asarray(obs["observation"], dtype=np.float64)
+        return {k: (float(o[s.start]) if s.stop - s.start == 1 else o[s]) for k, s in self.env.obs_slices.items()}
+
     def track(self, grip: np.ndarray, action: np.ndarray) -> np.ndarray:
         """Record the commanded point that ``action`` will produce; returns the action."""
         base = self.cmd if self.cmd is not None else grip
