@@ -646,7 +646,11 @@ def test_this_code_reproduces_a_committed_paper_epoch(tmp_path):
     out = tmp_path / "run"
     assert main(["train", "--task", "griddoorkey15", "--agent", "dqn", "--eta", "0.75", "--tau", "0.3",
                  "--seed", "11", "--scale", "quick", "--epochs", "1", "--out", str(out)]) == 0
-    assert read(out / "progress.csv") == read(committed / "progress.csv")[:1]
+    ours, theirs = read(out / "progress.csv")[0], read(committed / "progress.csv")[0]
+    # columns added since (the release's success rule) are compared on their own: on the grid
+    # they equal ours for the final goal (docs/method.md section 9)
+    assert {k: ours[k] for k in theirs} == theirs
+    assert ours["release_test_success"] == ours["test_success"]
 
 
 @pytest.mark.parametrize("writer, code, fix", [
