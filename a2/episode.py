@@ -88,8 +88,10 @@ class Episode:
         self.run, self.train = run, train
         self.guided = guide_upto is not None
         self.last = int(guide_upto) if self.guided else run.n_sub - 1
-        self.j = 0 if self.guided else run.n_sub - 1
-        self.obs, info = run.env.reset(seed=int(seed), options={"goal_index": self.j})
+        """The episode's last goal: the guide's last subgoal, or the final goal."""
+        self.subgoal = 0 if self.guided else run.n_sub - 1
+        """The active subgoal (the env's desired goal): a guide walks it from 0 to ``last``."""
+        self.obs, info = run.env.reset(seed=int(seed), options={"goal_index": self.subgoal})
         self.info = info
         self.rec = EpisodeRecorder(self.obs, info["subgoal_goals"]) if train else None
         self.steps = self.hold_steps = 0
@@ -102,23 +104,23 @@ class Episode:
         if self.train:
             self.rec.step(action, self.obs, self.info["subgoal_goals"])
             run.env_steps += 1
-        if self.j == self.last and float(reward) == 0.0:
+        if self.subgoal == self.last and float(reward) == 0.0:
             # before any switch: the step that reaches an earlier subgoal is scored against it
             self.hold_steps += 1
-        if self.guided and self.j < self.last and float(reward) == 0.0:
+        if self.guided and self.subgoal < self.last and float(reward) == 0.0:
             if self.train:
-                self.rec.switch(self.j)
-            self.j += 1
-            self.obs = run.u.set_goal_index(self.j)
+                self.rec.switch(self.subgoal)
+            self.subgoal += 1
+            self.obs = run.u.set_goal_index(self.subgoal)
         return bool(terminated or truncated)
 
     def finish(self, agent: Agent, r: int) -> EpisodeResult:
         """Store the segments (HER) and update the normalisers of a training episode."""
         run = self.run
         goal = self.info["subgoal_goals"][self.last]
-        success = self.j == self.last and bool(run.u.goal_achieved(self.obs["achieved_goal"], goal))
+        success = self.subgoal == self.last and bool(run.u.goal_achieved(self.obs["achieved_goal"], goal))
         if self.train:
-            for seg in self.rec.segments(last_label=self.j):
+            for seg in self.rec.segments(last_label=self.subgoal):
                 run.buffer.store_segment(seg, run.u.compute_reward, run.cfg.her_k, run.rng)
             agent.update_normalizers(r, np.stack(self.rec.obs), np.stack(self.rec.ag))
-        return EpisodeResult(success, self.steps, self.j, self.hold_steps)
+        return EpisodeResult(success, self.steps, self.subgoal, self.hold_steps)

@@ -138,16 +138,16 @@ class Trainer:
             obs = np.stack([e.obs["observation"] for _, e in playing])
             goal = np.stack([e.obs["desired_goal"] for _, e in playing])
             # each episode explores with its own run's parameters for its active subgoal
-            params = [e.run.ae.for_subgoal(e.j, e.run.env_steps) if explore else None for _, e in playing]
+            params = [e.run.ae.for_subgoal(e.subgoal, e.run.env_steps) if explore else None for _, e in playing]
             actions = self.agent.act(obs, goal, runs, params, [e.run.rng for _, e in playing])
             playing = [(r, e) for (r, e), a in zip(playing, actions) if not e.step(a)]
         return [e.finish(self.agent, r) for r, e in zip(idx, episodes)]
 
-    def train_episode(self, j: int) -> None:
-        """Episode j of the current cycle for every run, then the runs' gradient steps."""
+    def train_episode(self, slot: int) -> None:
+        """Episode ``slot`` (0..J-1) of the current cycle for every run, then the runs' gradient steps."""
         all_runs = range(len(self.runs))
         seeds = [int(run.rng.integers(2**31 - 1)) for run in self.runs]
-        guide = [self.n_sub - 1 if run.cfg.is_demo_episode(j) else None for run in self.runs]
+        guide = [self.n_sub - 1 if run.cfg.is_demo_episode(slot) else None for run in self.runs]
         self.rollout(all_runs, seeds, guide, explore=True, train=True)
         for _ in range(self.cfg.grad_steps_per_episode):
             losses = self.agent.update(self.sample())

@@ -211,9 +211,9 @@ def test_hold_steps_count_only_steps_on_the_last_goal_once_it_is_active():
     way, goal = (ep.info["subgoal_goals"][i].copy() for i in (0, 1))
     _walk(ep, goal)            # on the final goal while the waypoint is active: not counted
     _walk(ep, goal, steps=2)
-    assert ep.j == 0 and ep.hold_steps == 0
+    assert ep.subgoal == 0 and ep.hold_steps == 0
     _walk(ep, way)             # reaches the waypoint: the guide switches to the final goal
-    assert ep.j == 1
+    assert ep.subgoal == 1
     _walk(ep, goal)            # the step that reaches the goal counts, then 2 more on it
     _walk(ep, goal, steps=2)
     assert ep.hold_steps == 3
