@@ -5,7 +5,7 @@ GridDoorKey15 runs at paper-size epochs, 12 of them).
 Reads the committed paper-scale runs (``results/paper/runs``, through the workflow's own
 aggregation), cuts every curve after its first k epochs and evaluates the claims report's
 C1 (AUC of AD minus vanilla) and C2 (final success of AD minus vanilla) checks on the cut
-curves with the report's own rules (config/config.yaml: final_epochs, min_effect, bootstrap).
+curves with the report's own rules (config/claims.yaml; config/config.yaml: final_epochs, min_effect).
 For each Fig. 4 grid panel it prints the first k at which both checks support, then the cost
 of training every grid run of the figure declaration for that many epochs: the runs of a
 task x k x the median core-seconds per run-epoch that the committed runs of that task spent
@@ -32,21 +32,21 @@ sys.path.insert(0, str(REPO / "workflow" / "scripts"))
 
 import aggregate  # noqa: E402
 import claims  # noqa: E402
+import claimspec  # noqa: E402
 import figspec  # noqa: E402
 import stats  # noqa: E402
 
 
 def first_supported_epoch(spec, tidy: pd.DataFrame, panel_id: str, cfg: dict, max_epochs: int) -> int | None:
     """Smallest k for which C1 and C2 both support on panel_id when curves stop at epoch k."""
+    wanted = [c for c in claimspec.load(spec)[0] if c.id in ("C1", "C2")]
+    rules = claims.Rules(float(cfg["min_effect"]), float(cfg["equivalence_margin"]))
     for k in range(1, max_epochs + 1):
         cut = tidy[tidy["epoch"] <= k]
         if cut.empty:
             return None
-        data = claims.Data(stats.per_seed(cut, int(cfg["final_epochs"])), int(cfg["bootstrap_samples"]),
-                           int(cfg["bootstrap_seed"]))
-        cs = [c for c in claims.build_claims(spec) if c.id in ("C1", "C2")]
-        claims.evaluate(cs, data, float(cfg["min_effect"]), float(cfg["equivalence_margin"]))
-        verdicts = [ch.verdict for c in cs for ch in c.checks if ch.scope.startswith(panel_id + " ")]
+        results = claims.evaluate(wanted, stats.per_seed(cut, int(cfg["final_epochs"])), rules)
+        verdicts = [r.verdict for c in results for r in c.checks if r.spec.key == f"{c.spec.id}.{panel_id}"]
         if verdicts and all(v == claims.SUPPORTS for v in verdicts):
             return k
     return None

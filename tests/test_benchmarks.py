@@ -43,14 +43,15 @@ def test_benchmark_runs_at_a_tiny_size(script, args, tmp_path):
 
 
 def test_quick_budget_finds_the_first_epoch_the_claims_report_can_tell(tmp_path):
-    """Fig. 4a runs where AD jumps to 1 at epoch 4 and vanilla stays at 0: C1 and C2 support
-    from epoch 4 (epochs 1-3 learned nothing); the cost uses the runs' own wall clock (2 s per
-    epoch for a 3-run batch), and tasks without runs are costed with that k and that rate."""
+    """Fig. 4a runs (5 seeds: with fewer the exact paired test cannot reach p <= 0.05) where AD
+    jumps to 1 at epoch 4 and vanilla stays at 0: C1 and C2 support from epoch 4 (epochs 1-3
+    learned nothing); the cost uses the runs' own wall clock (2 s per epoch for a 3-run batch),
+    and tasks without runs are costed with that k and that rate."""
     (tmp_path / "config").mkdir()
     for f in ("figures.yaml", "config.yaml"):
         shutil.copy(BENCH.parent / "config" / f, tmp_path / "config" / f)
     for key, jump in (("eta0-taunone", None), ("eta0.75-taunone", 4), ("eta0.75-tau0.3", 4)):
-        for seed in (11, 22, 33):
+        for seed in (11, 22, 33, 44, 55):
             d = tmp_path / f"results/paper/runs/griddoorkey15-dqn/{key}/seed{seed}"
             d.mkdir(parents=True)
             rows = ["epoch,env_steps,grad_steps,wall_s,test_success"]
@@ -58,7 +59,7 @@ def test_quick_budget_finds_the_first_epoch_the_claims_report_can_tell(tmp_path)
             (d / "progress.csv").write_text("\n".join(rows) + "\n")
             (d / "run.json").write_text(json.dumps({"threads": 1, "batch": {"size": 3}}))
     out = run("bench_quick_budget.py", "--root", str(tmp_path), "--max-epochs", "10").splitlines()
-    assert "fig4a griddoorkey15: C1 and C2 support from epoch 4 (9 committed runs)" in out
+    assert "fig4a griddoorkey15: C1 and C2 support from epoch 4 (15 committed runs)" in out
     assert "fig4b griddoorkey25: C1 and C2 support from epoch - (no committed runs)" in out
     assert "  griddoorkey15: 15 runs x 4 epochs x 0.7 core-s = 0.01 core-h" in out
     assert "  griddoorkey25: 55 runs x 4 epochs x 0.7 core-s = 0.04 core-h (floor: no runs of this task)" in out

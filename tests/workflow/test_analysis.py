@@ -9,8 +9,11 @@ from conftest import write_synthetic
 
 import aggregate
 import claims as claims_mod
+import claimspec
+import claimsreport
 import cost
 import figspec
+import overview
 import plot
 import stats
 
@@ -106,9 +109,18 @@ def test_statistics():
     assert stats.iqm([0, 1, 2, 3, 100]) == pytest.approx(2.0)
     assert stats.auc(np.array([0.0, 1.0])) == pytest.approx(0.5)
     assert stats.auc(np.array([1.0, 1.0, 1.0])) == pytest.approx(1.0)
-    rng = np.random.default_rng(0)
-    lo, hi = stats.bootstrap_ci([0.2, 0.4, 0.6], 2000, rng)
-    assert 0.2 <= lo < 0.4 < hi <= 0.6
+    lo, hi = stats.mean_ci([0.4, 0.5, 0.6])
+    assert (lo, hi) == (pytest.approx(0.5 - 4.3027 * 0.1 / 3 ** 0.5, abs=1e-4),
+                        pytest.approx(0.5 + 4.3027 * 0.1 / 3 ** 0.5, abs=1e-4))  # t interval, df 2
+    assert stats.mean_ci([0.0, 0.0, 0.02]) == (0.0, pytest.approx(0.03535, abs=1e-4))  # cut at 0
+    assert np.isnan(stats.mean_ci([0.5])[0])
+    # spread: a seed learning two epochs late is two epochs x its final success away from the others
+    late = np.array([[0, 1, 1, 1, 1, 1], [0, 1, 1, 1, 1, 1], [0, 0, 0, 1, 1, 1.0]])
+    window = stats.learning_window(late, 2, 0.05)
+    assert window == (1, 3)
+    sp = stats.learning_spread(late, window)
+    assert sp[2] == pytest.approx(2 / 3) and sp[0] == pytest.approx(1 / 3)
+    assert stats.learning_window(np.zeros((3, 6)), 2, 0.05) is None
 
 
 @pytest.mark.slow
@@ -118,73 +130,45 @@ def test_stats_and_claims_end_to_end(tree, spec):
                       for p in spec.panels], ignore_index=True)
     seeds = stats.per_seed(tidy, 5)
     assert len(seeds) == sum(len(p.variants) for p in spec.panels) * 5
-    summary = stats.summarise(tidy, seeds, 1000, 0)
+    summary = stats.summarise(tidy, seeds)
     assert len(summary) == sum(len(p.variants) for p in spec.panels)
     assert (summary.final_ci_low <= summary.final_mean).all() and (summary.final_mean <= summary.final_ci_high).all()
     md = stats.stats_markdown(summary, "smoke", 5)
     assert md.count("## fig") == 15
-    cl = claims_mod.build_claims(spec)
-    claims_mod.evaluate(cl, claims_mod.Data(seeds, 2000, 0), 0.05, 0.1)
-    verdict = {c.id: c.verdict for c in cl}
+    claim_specs, agg = claimspec.load(spec)
+    results = claims_mod.evaluate(claim_specs, seeds, claims_mod.Rules(0.05, 0.1))
+    verdict = {c.spec.id: c.verdict for c in results}
     # the synthetic curves are built so that demonstrations clearly help and tau does nothing
     assert verdict["C1"] == "supports" and verdict["C2"] == "supports"
-    assert verdict["C5"] == "supports" and verdict["C7"] == "supports"
+    assert verdict["C7"] == "supports"
     assert all(v in ("supports", "contradicts", "cannot tell") for v in verdict.values())
-    text = claims_mod.to_markdown(cl, "smoke", 5, dict(final_epochs=5, bootstrap_samples=2000, min_effect=0.05,
-                                                        equivalence_margin=0.1))
-    assert text.count("\n## C") == 10
-    assert claims_mod.SCALE_CAVEATS["smoke"] in text  # each small scale says what its verdicts can mean
-    cfg = dict(final_epochs=5, bootstrap_samples=2000, min_effect=0.05, equivalence_margin=0.1)
-    assert "first 12 epochs" in claims_mod.to_markdown(cl, "quick", 5, cfg)
-    assert not any(c in claims_mod.to_markdown(cl, "paper", 5, cfg) for c in claims_mod.SCALE_CAVEATS.values())
-    # the release's demonstrating "vanilla" is named wherever AD is compared with vanilla
-    c1 = text[text.index("## C1:"):text.index("## C2:")]
-    assert "so its grid 'vanilla' ran our AD setting" in c1
-    assert "Caveat" not in text[text.index("## C5:"):text.index("## C6:")]
-    assert "<table>" in claims_mod.markdown_to_html(text, "t")
-    assert claims_mod.to_latex(cl, 5).count("\\\\") == 11  # header + ten claims
-
-
-def test_verdict_rules():
-    df = pd.DataFrame([dict(panel="p", variant=v, seed=s, final=f, auc=f)
-                       for v, base in (("a", 0.8), ("b", 0.2), ("c", 0.0), ("d", 0.01))
-                       for s, f in zip(range(5), base + np.array([0, .01, -.01, .02, -.02]))])
-    data = claims_mod.Data(df, 2000, 0)
-
-    def check(a, b, kind="greater"):
-        ch = claims_mod.Check("p", "x", kind, lambda get: get("p", a, "auc") - get("p", b, "auc"),
-                              [("p", a), ("p", b)])
-        c = claims_mod.Claim("X", "t", "t", [ch])
-        claims_mod.evaluate([c], data, 0.05, 0.1)
-        return ch.verdict, ch.note
-
-    assert check("a", "b")[0] == "supports"
-    assert check("b", "a")[0] == "contradicts"
-    assert check("c", "d") == ("cannot tell", "nothing learned at this scale")
-    assert claims_mod.claim_verdict(["supports", "cannot tell"]) == "supports"
-    assert claims_mod.claim_verdict(["supports", "contradicts", "supports"]) == "cannot tell"
-    assert claims_mod.claim_verdict(["contradicts", "contradicts", "cannot tell"]) == "contradicts"
+    cfg = dict(final_epochs=5, bootstrap_samples=200, min_effect=0.05, equivalence_margin=0.1)
+    report = claimsreport.Report(results, "paper", 5, cfg, overview.aggregate_table(spec, agg, seeds, 200, 0))
+    assert not any(c in report.markdown() for c in claimsreport.SCALE_CAVEATS.values())
 
 
 def test_claims_name_a_check_with_fewer_seeds_than_the_scale():
     """A partial panel (new variants at 3 seeds beside finished ones at 5) must not pass for
-    a 5-seed verdict: its rows say how many seeds each curve had."""
-    df = pd.DataFrame([dict(panel="p", variant=v, seed=s, final=f, auc=f)
+    a 5-seed verdict: its rows say how many seeds each curve had, and so does the summary."""
+    df = pd.DataFrame([dict(panel="p", variant=v, seed=s, final=f, auc=f, spread=0.0)
                        for v, base, n in (("a", 0.8, 3), ("b", 0.2, 5), ("c", 0.1, 5))
                        for s, f in zip(range(n), base + np.array([0, .01, -.01, .02, -.02])[:n])])
-    checks = [claims_mod.Check("p", "x", "greater", lambda get, a=a: get("p", a, "auc") - get("p", "c", "auc"),
-                               [("p", a), ("p", "c")]) for a in ("a", "b")]
-    claim = claims_mod.Claim("X", "t", "t", checks)
-    claims_mod.evaluate([claim], claims_mod.Data(df, 500, 0), 0.05, 0.1)
-    assert [ch.seeds for ch in checks] == [(3, 5), (5, 5)]
-    md = claims_mod.to_markdown([claim], "paper", 5, dict(final_epochs=5, bootstrap_samples=500, min_effect=0.05,
-                                                          equivalence_margin=0.1))
-    rows = [r for r in md.splitlines() if r.startswith("| p |")]
-    assert rows[0].endswith("| supports | 3-5 seeds per curve |") and rows[1].endswith("| supports |  |")
-    assert "| X | t | **supports*** | 2 / 0 / 0 |" in md  # the summary marks it too, and the sheet
-    assert "X & t & supports* & 2/0/0" in claims_mod.to_latex([claim], 5)
-    assert "supports &" in claims_mod.to_latex([claim], 3)  # at a 3-seed scale nothing is partial
-    assert claims_mod._seed_note((1, 1), 5) == "1 seed per curve" and claims_mod._seed_note((5, 5), 5) == ""
+    checks = [claimspec.CheckSpec(f"X.{a}", "X", "p", "x", "auc", "greater",
+                                  ((1.0, claimspec.Contrast("p", (a,), ("c",))),)) for a in ("a", "b")]
+    claim = claimspec.ClaimSpec("X", "t", "paper", "t", "", tuple(checks))
+    results = claims_mod.evaluate([claim], df, claims_mod.Rules(0.05, 0.1))
+    assert [r.seeds for r in results[0].checks] == [(3, 5), (5, 5)]
+    assert [r.design for r in results[0].checks] == ["unpaired, 3 + 5 seeds", "paired, 5 seeds"]
+    cfg = dict(final_epochs=5, bootstrap_samples=500, min_effect=0.05, equivalence_margin=0.1)
+    empty = pd.DataFrame(columns=overview.COLUMNS)
+    md = claimsreport.Report(results, "paper", 5, cfg, empty).markdown()
+    rows = {r.split("|")[1].strip(): [c.strip() for c in r.split("|")[1:-1]] for r in md.splitlines()
+            if r.startswith("| X")}
+    assert rows["X.a"][-2:] == ["supports", "3-5 seeds per curve"] and rows["X.b"][-2:] == ["supports", ""]
+    assert rows["X"][2] == "supports*"  # the summary marks it too, and the sheet
+    assert "X & t & supports* & 2/0/0" in claimsreport.Report(results, "paper", 5, cfg, empty).latex()
+    assert "supports &" in claimsreport.Report(results, "paper", 3, cfg, empty).latex()  # 3 seeds: not partial
+    assert claimsreport.seed_note((1, 1), 5) == "1 seed per curve" and claimsreport.seed_note((5, 5), 5) == ""
 
 
 def test_cost_table(tree, spec):

@@ -2,10 +2,11 @@
 
 
 rule summarise_stats:
-    """Final success, IQM, bootstrap CI, AUC and seed spread per panel and variant."""
+    """Final success, AUC and learning spread per seed; mean, IQM, t interval, std per panel and variant."""
     input:
         # success-curve figures only: a subgoals figure re-reads the same runs' other columns
-        lambda wc: [f"results/{wc.scale}/{f}.csv" for f in SPEC.curve_figures()],
+        tables=lambda wc: [f"results/{wc.scale}/{f}.csv" for f in SPEC.curve_figures()],
+        code=["workflow/scripts/smallsample.py"],  # imported by the script: a change reruns it
     output:
         csv="results/{scale}/stats.csv",
         md="results/{scale}/stats.md",
@@ -14,8 +15,7 @@ rule summarise_stats:
         "results/{scale}/logs/stats.log",
     params:
         final_epochs=config["final_epochs"],
-        n_boot=config["bootstrap_samples"],
-        boot_seed=config["bootstrap_seed"],
+        min_effect=config["min_effect"],
     threads: 1
     resources:
         runtime=10,
@@ -24,11 +24,38 @@ rule summarise_stats:
         "../scripts/stats.py"
 
 
+rule aggregate_view:
+    """rliable's aggregate view: IQM and probability of improvement, stratified bootstrap (one figure)."""
+    input:
+        spec="config/figures.yaml",
+        claims="config/claims.yaml",
+        per_seed="results/{scale}/per_seed.csv",
+        code=["workflow/scripts/claimspec.py", "workflow/scripts/rlmetrics.py", "workflow/scripts/resample.py"],
+    output:
+        csv="results/{scale}/aggregate.csv",
+        pdf="figures/{scale}/aggregate.pdf",
+        png=report("figures/{scale}/aggregate.png", caption="../report/aggregate.rst", category="Claims"),
+    log:
+        "results/{scale}/logs/aggregate_view.log",
+    params:
+        n_boot=config["bootstrap_samples"],
+        boot_seed=config["bootstrap_seed"],
+    threads: 1
+    resources:
+        runtime=10,
+        mem_mb=config["mem_mb_default"],
+    script:
+        "../scripts/overview.py"
+
+
 rule evaluate_claims:
     """Each claim of the paper (sections V-B, V-C) with its numbers and a verdict at this scale."""
     input:
         spec="config/figures.yaml",
+        claims="config/claims.yaml",
         per_seed="results/{scale}/per_seed.csv",
+        aggregate="results/{scale}/aggregate.csv",
+        code=["workflow/scripts/claimspec.py", "workflow/scripts/claimsreport.py", "workflow/scripts/smallsample.py"],
     output:
         md="results/{scale}/claims.md",
         html=report("results/{scale}/claims.html", caption="../report/claims.rst", category="Claims"),
@@ -37,8 +64,7 @@ rule evaluate_claims:
         "results/{scale}/logs/claims.log",
     params:
         n_seeds=len(SEEDS),
-        cfg={k: config[k] for k in ("final_epochs", "bootstrap_samples", "bootstrap_seed",
-                                     "min_effect", "equivalence_margin")},
+        cfg={k: config[k] for k in ("final_epochs", "bootstrap_samples", "min_effect", "equivalence_margin")},
     threads: 1
     resources:
         runtime=10,

@@ -312,7 +312,8 @@ def built_stats(scale):
 
 
 def built_claims(scale):
-    return built([f"results/{scale}/claims.md", f"results/{scale}/claims.html", *_figure_tables(scale)])
+    return built([f"results/{scale}/claims.md", f"results/{scale}/claims.html", f"figures/{scale}/aggregate.png",
+                  *_figure_tables(scale)])
 
 
 def built_analysis(scale):

@@ -1,12 +1,16 @@
-"""The one bootstrap of the workflow: resampling the seeds of a group with replacement.
+"""Resampling seeds with replacement, and the random stream each statistic draws from.
 
-Plots (``band: bootstrap95``), the statistics table and the claims report all draw their
-resamples here, with ``bootstrap_samples`` resamples and a generator seeded with
-``bootstrap_seed`` from config/config.yaml, so every 95 % CI of the project is the same
-percentile bootstrap over seeds.
+Plots (``band: bootstrap95``) draw their per-epoch bands here; the aggregate view
+(``overview.py``) its stratified bootstrap. The claims' checks need no resampling: their
+intervals are t intervals and their tests enumerate every arrangement (``smallsample.py``).
+Every bootstrapped statistic draws from its own stream, seeded with ``bootstrap_seed``
+and the statistic's name and scope (``stream``), so that adding runs to one panel cannot
+move the interval of a statistic that does not read them.
 """
 
 from __future__ import annotations
+
+import hashlib
 
 import numpy as np
 
@@ -20,3 +24,11 @@ def percentile_ci(samples: np.ndarray, axis: int = -1) -> tuple[np.ndarray, np.n
     """The 2.5 % and 97.5 % percentiles of bootstrap samples along ``axis``."""
     lo, hi = np.percentile(samples, [2.5, 97.5], axis=axis)
     return lo, hi
+
+
+def stream(base_seed: int, *names: str) -> np.random.Generator:
+    """A generator of its own for the statistic ``names`` (e.g. "poi", "auc", "AD>vanilla",
+    "fig4a"): the same names give the same draws whatever else the report computes."""
+    digest = hashlib.sha256("\x1f".join(names).encode()).digest()
+    words = np.frombuffer(digest[:16], dtype=np.uint32).tolist()
+    return np.random.default_rng([int(base_seed), *words])

@@ -1,0 +1,288 @@
+"""The claims report's statistics: the pairing it relies on, small-sample validity by
+simulation, checks that do not disturb each other, the declaration, and the README's numbers."""
+
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+from conftest import REPO
+
+import claims
+import claimspec
+import claimsreport
+import overview
+import rlmetrics
+import smallsample as ss
+from resample import stream
+
+RULES = claims.Rules(min_effect=0.05, margin=0.1)
+
+
+# ----------------------------------------------------------------------------- the pairing
+
+
+def recording(reset, log: list):
+    """``reset`` that also appends (seed, its result) to ``log``."""
+    def wrapped(*args, **kwargs):
+        out = reset(*args, **kwargs)
+        log.append((kwargs.get("seed"), out))
+        return out
+    return wrapped
+
+
+def test_variants_of_one_seed_share_initial_weights_and_test_layouts():
+    """Why differences are taken seed by seed: vanilla and ADAE runs of seed 11 start from the
+    same network weights and are tested on the same layouts, whether trained in one batch or
+    apart; another seed starts elsewhere."""
+    from a2.config import LoopConfig, agent_config
+    from a2.envs import make
+    from a2.loop import RunSpec, Trainer
+
+    cfg = LoopConfig(epochs=1, cycles=1, episodes_per_cycle=2, grad_steps_per_episode=1, test_episodes=2)
+    specs = [RunSpec(11, 0.0, None), RunSpec(11, 0.75, 0.3), RunSpec(22, 0.0, None)]
+    envs = [make("griddoorkey15") for _ in specs]
+    resets: list[list] = [[] for _ in envs]
+    for env, log in zip(envs, resets):  # record every episode's reset seed and first observation
+        env.reset = recording(env.reset, log)
+    batch = Trainer(envs, "dqn", agent_config("dqn"), cfg, specs)
+    alone = Trainer([make("griddoorkey15")], "dqn", agent_config("dqn"), cfg, [specs[1]])
+
+    def weights(tr, r):
+        return {f"{m}.{k}": v for m, s in tr.agent.run_state(r)["modules"].items() for k, v in s.items()}
+
+    w = [weights(batch, 0), weights(batch, 1), weights(alone, 0), weights(batch, 2)]
+    assert all(torch.equal(w[0][k], w[i][k]) for i in (1, 2) for k in w[0])
+    assert not all(torch.equal(w[0][k], w[3][k]) for k in w[0])
+    for log in resets:
+        log.clear()
+    batch.test()
+    assert resets[0] and len(resets[0]) == len(resets[1]) == len(resets[2])
+    for (s0, (o0, _)), (s1, (o1, _)), (s2, _) in zip(*resets):
+        assert s0 == s1 != s2 and all(np.array_equal(o0[k], o1[k]) for k in o0)  # same layouts
+
+
+# --------------------------------------------------------------- small-sample validity
+
+SIMS = 20_000
+
+
+def noise(kind: str, rng: np.random.Generator, shape) -> np.ndarray:
+    """Unit-variance noise: normal, or gamma(4) (skewness +1 'right', mirrored -1 'left')."""
+    if kind == "normal":
+        return rng.standard_normal(shape)
+    g = (rng.gamma(4.0, 1.0, shape) - 4.0) / 2.0
+    return g if kind == "right" else -g
+
+
+def test_t_distribution_matches_the_tables():
+    np.testing.assert_allclose(ss.t_quantile(0.975, [1, 2, 4, 30]), [12.7062, 4.3027, 2.7764, 2.0423], atol=1e-4)
+    assert float(ss.t_quantile(0.8, 4)) == pytest.approx(0.9410, abs=1e-4)
+    np.testing.assert_allclose(ss.t_cdf(ss.t_quantile([0.1, 0.6, 0.99], 2.6), 2.6), [0.1, 0.6, 0.99])
+
+
+@pytest.mark.parametrize("kind", ["normal", "right", "left"])
+@pytest.mark.parametrize("n", [3, 5])
+def test_paired_checks_cover_the_true_effect_and_rarely_support_a_null_one(n, kind):
+    """Simulated per-seed differences, n = 3 and 5: the nominal 95 % interval covers a known
+    effect in at least 90 % of the data sets, and with no effect the verdict rule (interval,
+    exact sign-flip test; min_effect 0 so that only the statistics act) supports in < 5 %."""
+    rng = np.random.default_rng([n, len(kind)])
+    est, se, df = ss.paired_stats(0.3 + noise(kind, rng, (SIMS, n)))
+    lo, hi = ss.t_interval(est, se, df)
+    assert ((lo <= 0.3) & (0.3 <= hi)).mean() >= 0.90
+    d = noise(kind, rng, (SIMS, n))
+    est, se, df = ss.paired_stats(d)
+    lo, hi = ss.t_interval(est, se, df)
+    assert claims.supports_greater(lo, est, ss.signflip_p(d)[0], 0.0).mean() < 0.05
+    assert claims.supports_greater(-hi, -est, ss.signflip_p(d)[1], 0.0).mean() < 0.05  # contradicts
+
+
+@pytest.mark.parametrize("kind", ["normal", "right", "left"])
+def test_unpaired_checks_cover_and_rarely_support_a_null_effect(kind):
+    """3 seeds against 5 (C8's design): Welch interval and exact relabelling test."""
+    rng = np.random.default_rng([35, len(kind)])
+    x, y = noise(kind, rng, (4000, 3)), rng.standard_normal((4000, 5))
+    est, se, df = ss.welch([0.3 + x, y], [1.0, -1.0])
+    lo, hi = ss.t_interval(est, se, df)
+    assert ((lo <= 0.3) & (0.3 <= hi)).mean() >= 0.90
+    est, se, df = ss.welch([x, y], [1.0, -1.0])
+    lo, hi = ss.t_interval(est, se, df)
+    assert claims.supports_greater(lo, est, ss.relabel_p(x, y)[0], 0.0).mean() < 0.05
+
+
+@pytest.mark.parametrize("kind", ["normal", "left"])
+def test_a_changes_little_check_rarely_supports_a_difference_at_the_margin(kind):
+    rng = np.random.default_rng([7, len(kind)])
+    est, se, df = ss.paired_stats(0.5 + noise(kind, rng, (SIMS, 5)))  # true difference = margin
+    lo, hi = ss.t_interval(est, se, df)
+    assert claims.supports_small(lo, hi, 0.5).mean() < 0.05
+
+
+def test_exact_tests_enumerate_every_arrangement():
+    pg, pl = ss.signflip_p(np.array([0.1, 0.2, 0.3, 0.4, 0.5]))
+    assert (pg, pl) == (1 / 32, 1.0)
+    assert ss.paired([0.1, 0.2, -0.05]).min_p == 1 / 8  # 3 paired seeds can never reach 0.05
+    pg, _, smallest = ss.relabel_p(np.array([0.9, 0.8, 0.85]), np.array([0.1, 0.2, 0.3, 0.25, 0.15]))
+    assert smallest == 1 / 56 and pg == 1 / 56
+
+
+# ----------------------------------------------------------------- checks on per-seed data
+
+
+def per_seed_frame(groups: dict[tuple[str, str], list[float]], seeds=(11, 22, 33, 44, 55)) -> pd.DataFrame:
+    """A per_seed.csv stand-in: every metric equal to the listed values, one per seed."""
+    rows = [dict(panel=p, variant=v, seed=s, final=x, auc=x, spread=x / 10)
+            for (p, v), xs in groups.items() for s, x in zip(seeds, xs)]
+    return pd.DataFrame(rows)
+
+
+def check(key: str, metric: str, test: str, plus, minus, panel: str = "p") -> claimspec.CheckSpec:
+    c = claimspec.Contrast(panel, tuple(plus), tuple(minus))
+    return claimspec.CheckSpec(key, "X", panel, key, metric, test, ((1.0, c),))
+
+
+def test_verdicts_paired_unpaired_and_too_few_seeds():
+    base = np.array([0, .01, -.01, .02, -.02])
+    df = per_seed_frame({("p", "a"): list(0.8 + base), ("p", "b"): list(0.2 + base[::-1]),
+                         ("p", "c"): [0.0] * 5, ("p", "d"): [0.01] * 5})
+    df = pd.concat([df, per_seed_frame({("p", "e"): [0.5, 0.52, 0.49]})])  # seeds 11-33 only
+    table = claims.Table(df)
+
+    def run(*a):
+        r = claims.evaluate_check(check("k", "auc", *a), table, RULES)
+        return r.verdict, r.design, r.note
+
+    assert run("greater", ["a"], ["b"]) == ("supports", "paired, 5 seeds", "")
+    assert run("greater", ["b"], ["a"])[0] == "contradicts"
+    assert run("greater", ["c"], ["d"])[2] == "nothing learned at this scale"
+    assert run("greater", ["e"], ["b"])[:2] == ("supports", "unpaired, 3 + 5 seeds")
+    assert run("small", ["a"], ["a"])[0] == "supports"
+    three = per_seed_frame({("p", "a"): [0.8, 0.81, 0.82], ("p", "b"): [0.2, 0.21, 0.2]})
+    r = claims.evaluate_check(check("k", "auc", "greater", ["a"], ["b"]), claims.Table(three), RULES)
+    assert r.verdict == "cannot tell" and "too few seeds for the exact test" in r.note
+    assert r.detectable == "none (too few seeds)"
+    assert claims.claim_verdict(["supports", "cannot tell"]) == "supports"
+    assert claims.claim_verdict(["supports", "contradicts", "supports"]) == "cannot tell"
+    assert claims.claim_verdict(["contradicts", "contradicts", "cannot tell"]) == "contradicts"
+
+
+def test_adding_runs_to_one_panel_changes_no_other_check(spec):
+    """Every check and aggregate row that does not read fig4b keeps its numbers when fig4b
+    gets more runs (no shared random stream, no pooled estimate across checks)."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for p in spec.panels:
+        for v in p.variants:
+            for s in (11, 22, 33, 44, 55):
+                x = float(np.clip(0.2 + 0.6 * v.eta + rng.normal(0, 0.05), 0, 1))
+                rows.append(dict(panel=p.id, variant=v.id, name=v.name, seed=s, final=x, auc=x * 0.7, spread=0.05 * x))
+    before = pd.DataFrame(rows)
+    extra = before[(before.panel == "fig4b") & (before.seed == 55)].assign(seed=66, auc=0.9, final=0.95)
+    after = pd.concat([before, extra], ignore_index=True)
+    claim_specs, agg = claimspec.load(spec)
+    results = [{r.spec.key: r for c in claims.evaluate(claim_specs, df, RULES) for r in c.checks}
+               for df in (before, after)]
+    reads_fig4b = {r.spec.key for r in results[0].values() if any(pa == "fig4b" for pa, _ in r.spec.groups())}
+    assert reads_fig4b and len(reads_fig4b) < len(results[0])
+    for key, r in results[0].items():
+        numbers = [(x.estimate, x.low, x.high, x.p, x.verdict, x.detectable) for x in (r, results[1][key])]
+        assert (numbers[0] == numbers[1]) != (key in reads_fig4b), key
+    tables = [overview.aggregate_table(spec, agg, df, 500, 0) for df in (before, after)]
+    keep = [t[~t.scope.isin(["fig4b", "all panels"])].reset_index(drop=True) for t in tables]
+    pd.testing.assert_frame_equal(keep[0], keep[1])
+    assert not tables[0].equals(tables[1])
+
+
+def test_aggregate_definitions():
+    assert rlmetrics.iqm(np.array([0.0, 1, 2, 3, 100, 5, 6, 7])) == pytest.approx(np.mean([2, 3, 5, 6]))
+    assert rlmetrics.improvement(np.array([1.0, 2.0]), np.array([1.0, 0.0])) == pytest.approx(0.875)
+    point, lo, hi = rlmetrics.improvement_interval([(np.array([1.0, 2, 3]), np.array([0.0, 0, 0]))], 200,
+                                                   stream(0, "t"))
+    assert point == lo == hi == 1.0
+    a, b = stream(0, "poi", "auc", "fig4a").random(3), stream(0, "poi", "auc", "fig4b").random(3)
+    assert not np.array_equal(a, b) and np.array_equal(a, stream(0, "poi", "auc", "fig4a").random(3))
+
+
+# --------------------------------------------------------------- declaration and report
+
+
+def test_claims_are_declared_once_and_expand_over_the_figures(spec):
+    claim_specs, agg = claimspec.load(spec)
+    keys = [ch.key for c in claim_specs for ch in c.checks]
+    assert len(keys) == len(set(keys))
+    assert [c.id for c in claim_specs] == [f"C{i}" for i in range(1, 11)] + ["F1"]
+    assert {c.id for c in claim_specs if c.source == "ours"} == {"F1"}
+    c7 = next(c for c in claim_specs if c.id == "C7")
+    assert all("0.1" not in ch.statistic and ch.test == "small" for ch in c7.checks)  # C8's value is exempt
+    assert {ch.key for ch in c7.checks} >= {"C7.fig3d.tau0.5", "C7.fig3d.tau1"}
+    c3 = next(c for c in claim_specs if c.id == "C3").checks[0]
+    assert sum(w for w, _ in c3.parts) == pytest.approx(0.0)  # robot average minus grid average
+    assert agg["pairs"] == [["AD", "vanilla"], ["ADAE", "AD"]]
+
+
+def _rows(md: str) -> dict[str, list[str]]:
+    """Table rows of a claims.md, by their first cell (a check key or a claim id)."""
+    out = {}
+    for line in md.splitlines():
+        if line.startswith("| ") and not line.startswith("|:"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            out.setdefault(cells[0], cells)
+    return out
+
+
+NUMBER = re.compile(r"(?<![\w.])[+-]?\d+\.\d+")
+
+
+def readme_items(section: str) -> list[str]:
+    """The section's bullets (with their continuation lines) and paragraphs, one string each."""
+    items: list[list[str]] = []
+    for line in section.splitlines():
+        if not line.strip():
+            items.append([])
+        elif line.startswith("- ") or not items or not items[-1]:
+            items.append([line])
+        elif line.startswith("  ") or not items[-1][0].startswith("- "):
+            items[-1].append(line)
+        else:
+            items.append([line])
+    return [" ".join(x) for x in items if x]
+
+
+def test_readme_numbers_equal_the_committed_claims_report():
+    """Every README bullet or paragraph that names a check (`C1.fig4a`) or a claim (`C1`)
+    quotes that row of results/paper/claims.md: each decimal number in it is one of the row's,
+    and the row's verdict is in it."""
+    rows = _rows((REPO / "results/paper/claims.md").read_text())
+    section = (REPO / "README.md").read_text().split("## Results so far", 1)[1].split("\n## ", 1)[0]
+    quoted = 0
+    for item in readme_items(section):
+        keys = re.findall(r"`((?:C\d+|F\d+)(?:\.[\w.]+)?)`", item)
+        if not keys:
+            continue
+        assert len(set(keys)) == 1, f"one check per README item: {item}"
+        row = rows[keys[0]]
+        numbers = set(NUMBER.findall(" ".join(row))) | {n.lstrip("+") for n in NUMBER.findall(" ".join(row))}
+        for n in NUMBER.findall(item):
+            assert n in numbers, f"{n} in the README's {keys[0]} item is not in claims.md: {row}"
+        verdict = row[2] if len(row) == 4 else row[9]  # summary row or check row
+        assert verdict in item, (keys[0], verdict)
+        quoted += 1
+    assert quoted >= 20
+
+
+def test_report_renders_markdown_html_and_latex_from_the_same_tables(spec):
+    df = per_seed_frame({(p.id, v.id): [0.5 + 0.1 * v.eta + 0.01 * i for i in range(5)]
+                         for p in spec.panels for v in p.variants})
+    claim_specs, agg = claimspec.load(spec)
+    results = claims.evaluate(claim_specs, df, RULES)
+    cfg = dict(final_epochs=5, bootstrap_samples=200, min_effect=0.05, equivalence_margin=0.1)
+    report = claimsreport.Report(results, "smoke", 5, cfg, overview.aggregate_table(spec, agg, df, 200, 0))
+    md, page = report.markdown(), report.html("t")
+    assert md.count("\n## C") == 10 and "\n## F1:" in md and claimsreport.SCALE_CAVEATS["smoke"] in md
+    assert "so its grid 'vanilla' ran our AD setting" in md[md.index("## C1:"):md.index("## C2:")]
+    assert "Caveat" not in md[md.index("## C5:"):md.index("## C6:")]
+    assert page.count("<table") == md.count("\n|:") and "&lt;" not in md
+    assert report.latex().count("\\\\") == 11  # header + the ten claims of the paper
+    assert "first 12 epochs" in claimsreport.Report(results, "quick", 5, cfg, report.aggregate).markdown()

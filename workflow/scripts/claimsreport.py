@@ -1,0 +1,168 @@
+"""The claims report as Markdown, HTML and a LaTeX summary table (rule claims).
+
+The report is a list of blocks (heading, paragraph, table); each table is a pandas DataFrame
+of formatted cells that pandas renders (Markdown through tabulate, HTML, LaTeX through its
+Styler), so no renderer is written here by hand and the three outputs cannot disagree.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from dataclasses import dataclass
+
+import pandas as pd
+
+from claims import CONTRADICTS, SUPPORTS, UNCLEAR, ClaimResult, Result
+
+SCALE_CAVEATS = {
+    "smoke": "The smoke scale trains a few episodes to test the pipeline; its verdicts say nothing about "
+             "learning, nor whether the paper is right.",
+    "quick": "The quick scale trains GridDoorKey15 (Fig. 4a) for the paper's first 12 epochs and every other "
+             "run at a tiny budget. Fig. 4a's verdicts say what 12 epochs show: AD is still rising there while "
+             "ADAE has converged, so checks of final success compare a rising curve with a plateau. The other "
+             "panels learn nothing at this budget.",
+    "early": "The early scale trains the paper's epoch but only the first few (2-5); its verdicts say what "
+             "early learning shows, not the paper's full curves.",
+}
+"""What a verdict at each small scale can and cannot say (the paper scale needs no caveat)."""
+
+CHECK_COLUMNS = ["check", "scope", "statistic", "design", "estimate", "95% CI", "interval", "exact one-sided p (test, arrangements)",
+                 "detectable", "verdict", "note"]
+
+
+def signed(x: float) -> str:
+    return "-" if x is None or math.isnan(x) else f"{x:+.3f}"
+
+
+def seed_note(seeds: tuple[int, int], n_seeds: int) -> str:
+    """'3 seeds per curve' or '3-5 seeds per curve' when a check had fewer than the scale's seeds."""
+    lo, hi = seeds
+    if not 0 < lo < n_seeds:
+        return ""
+    count = f"{lo}" if lo == hi else f"{lo}-{hi}"
+    return f"{count} seed{'' if count == '1' else 's'} per curve"
+
+
+def fewer(c: ClaimResult, n_seeds: int) -> str:
+    """'*' when some check of the claim had fewer seeds than the scale's (the checks that say so)."""
+    return "*" if any(seed_note(r.seeds, n_seeds) for r in c.checks) else ""
+
+
+def check_row(r: Result, n_seeds: int) -> dict[str, str]:
+    """One check as formatted cells."""
+    ci = "-" if math.isnan(r.low) else f"[{r.low:+.3f}, {r.high:+.3f}]"
+    note = "; ".join(x for x in (r.note, seed_note(r.seeds, n_seeds)) if x)
+    cells = (r.spec.key, r.spec.scope, r.spec.statistic, r.design or "-", signed(r.estimate), ci,
+             r.interval or "-", r.exact or "-", r.detectable or "-", r.verdict, note)
+    return dict(zip(CHECK_COLUMNS, cells))
+
+
+def summary_frame(claims: list[ClaimResult], n_seeds: int) -> pd.DataFrame:
+    rows = []
+    for c in claims:
+        v = [r.verdict for r in c.checks]
+        rows.append({"claim": c.spec.id, "statement": c.spec.text, "verdict": c.verdict + fewer(c, n_seeds),
+                     "checks (supports / contradicts / cannot tell)":
+                         f"{v.count(SUPPORTS)} / {v.count(CONTRADICTS)} / {v.count(UNCLEAR)}"})
+    return pd.DataFrame(rows)
+
+
+def aggregate_frame(agg: pd.DataFrame) -> pd.DataFrame:
+    view = agg.assign(estimate=agg["estimate"].map(lambda x: f"{x:.3f}"),
+                      ci=[f"[{lo:.3f}, {hi:.3f}]" for lo, hi in zip(agg["low"], agg["high"])])
+    return view[["statistic", "metric", "compared", "scope", "runs", "estimate", "ci"]].rename(
+        columns={"ci": "95% CI (stratified bootstrap)"}).astype(str)
+
+
+@dataclass
+class Report:
+    claims: list[ClaimResult]
+    scale: str
+    n_seeds: int
+    cfg: dict
+    aggregate: pd.DataFrame
+
+    def intro(self) -> list[tuple[str, object]]:
+        c = self.cfg
+        return [
+            ("h1", f"Claims of the paper, checked at the `{self.scale}` scale"),
+            ("p", f"Seeds per curve: {self.n_seeds}; a check computed from fewer says so in its note, and a claim "
+                  "with such checks is marked * in the summary. Metrics per seed: final = mean test success over "
+                  f"the last {c['final_epochs']} epochs; AUC = normalised area under the success curve (0-1); "
+                  "spread = mean distance of a seed's curve from the other seeds' mean curve over the panel's learning epochs."),
+            ("p", "How a check is computed (docs/method.md section 10). Variants of one panel share their seeds: "
+                  "seed s gives each variant the same initial network weights and the same test layouts (a test "
+                  "checks this), so differences are taken seed by seed (paired: t interval on the per-seed "
+                  "differences and the exact sign-flip test over all 2^n sign patterns). Variants with unequal "
+                  "seed sets are compared as independent groups (Welch t interval; exact relabelling test for two "
+                  "groups). A check over several panels adds their contrasts as independent (Satterthwaite t "
+                  "interval, no exact test). 'detectable' is the smallest true effect the check would find with "
+                  f"80 % power given its seeds and spread (never below min_effect {c['min_effect']:g}); for a "
+                  "'changes little' check, the smallest margin it could confirm if the true difference were 0. "
+                  "Nothing is resampled, so no check's numbers depend on runs it does not read."),
+            ("p", "Verdict rules. A directional check supports the claim when its whole 95 % CI is above 0, the "
+                  f"estimate is at least {c['min_effect']:g} and the exact test (where the design has one) gives "
+                  "p <= 0.05; it contradicts in the mirror case and cannot tell otherwise. A 'changes little' check "
+                  f"supports when its whole CI lies within +-{c['equivalence_margin']:g}, contradicts when it lies "
+                  f"wholly outside. Checks where no compared curve reaches {c['min_effect']:g} cannot tell (nothing "
+                  "learned). A claim is supported when at least half of its checks support and none contradicts, "
+                  "contradicted in the mirror case, and undecided otherwise."),
+            *([("p", SCALE_CAVEATS[self.scale])] if self.scale in SCALE_CAVEATS else []),
+        ]
+
+    def blocks(self) -> list[tuple[str, object]]:
+        paper = [c for c in self.claims if c.spec.source == "paper"]
+        ours = [c for c in self.claims if c.spec.source != "paper"]
+        out = self.intro() + [("h2", "Summary"), ("table", summary_frame(paper, self.n_seeds))]
+        if ours:
+            out += [("h2", "Findings of this reproduction (not claims of the paper)"),
+                    ("table", summary_frame(ours, self.n_seeds))]
+        out += [("h2", "Aggregate view"),
+                ("p", "rliable's interquartile mean (IQM) and probability of improvement (the chance that a run of "
+                      "the first variant beats a run of the second, ties counted half), per Fig. 4 panel with runs of "
+                      "every variant and over all of them, with stratified-bootstrap 95 % intervals "
+                      f"({self.cfg['bootstrap_samples']} resamples, one random stream per row). Descriptive: with "
+                      f"five runs per panel these percentile intervals are too narrow, so no verdict rests on them. "
+                      f"Figure: figures/{self.scale}/aggregate.png.")]
+        out += [("table", aggregate_frame(self.aggregate))] if len(self.aggregate) else \
+            [("p", "No panel has runs of every variant yet.")]
+        for c in self.claims:
+            out += [("h2", f"{c.spec.id}: {c.spec.text}"),
+                    ("p", f"Tested by: {c.spec.tested_by}. Verdict: {c.verdict}.")]
+            out += [("p", f"Caveat: {c.spec.caveat}")] if c.spec.caveat else []
+            rows = [check_row(r, self.n_seeds) for r in c.checks] or \
+                [dict.fromkeys(CHECK_COLUMNS, "-") | {"note": "the figure declaration has no panels for this claim",
+                                                      "verdict": UNCLEAR}]
+            out.append(("table", pd.DataFrame(rows, columns=CHECK_COLUMNS)))
+        return out
+
+    def markdown(self) -> str:
+        parts = []
+        for kind, body in self.blocks():
+            if kind == "table":
+                parts.append(body.to_markdown(index=False, disable_numparse=True))
+            else:
+                parts.append({"h1": "# ", "h2": "## ", "p": ""}[kind] + str(body))
+        return "\n\n".join(parts) + "\n"
+
+    def html(self, title: str) -> str:
+        body = []
+        for kind, content in self.blocks():
+            if kind == "table":
+                body.append(content.to_html(index=False, escape=True, border=0))
+            else:
+                tag = {"h1": "h1", "h2": "h2", "p": "p"}[kind]
+                body.append(f"<{tag}>{html.escape(str(content))}</{tag}>")
+        style = ("body{font-family:sans-serif;max-width:80em;margin:auto}table{border-collapse:collapse}"
+                 "td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}")
+        return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+                f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
+
+    def latex(self) -> str:
+        """The paper claims' summary as a complete tabular for the results sheet."""
+        frame = summary_frame([c for c in self.claims if c.spec.source == "paper"], self.n_seeds)
+        frame.columns = ["claim", "statement (our wording)", "verdict", "checks s/c/?"]
+        frame["checks s/c/?"] = frame["checks s/c/?"].str.replace(" / ", "/")
+        styler = frame.style.hide(axis="index").format(escape="latex").format_index(escape="latex", axis=1)
+        return styler.to_latex(column_format=r"l>{\raggedright\arraybackslash}p{0.58\textwidth}ll", hrules=True)
