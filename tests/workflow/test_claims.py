@@ -255,7 +255,7 @@ def test_readme_numbers_equal_the_committed_claims_report():
     quotes that row of results/paper/claims.md: each decimal number in it is one of the row's,
     and the row's verdict is in it."""
     rows = _rows((REPO / "results/paper/claims.md").read_text())
-    section = (REPO / "README.md").read_text().split("## Results so far", 1)[1].split("\n## ", 1)[0]
+    section = (REPO / "docs" / "results.md").read_text().split("## Results so far", 1)[1].split("\n## ", 1)[0]
     quoted = 0
     for item in readme_items(section):
         keys = re.findall(r"`((?:C\d+|F\d+)(?:\.[\w.]+)?)`", item)

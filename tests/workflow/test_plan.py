@@ -20,7 +20,7 @@ NO_PROFILE = ("--workflow-profile", "none")
 ESTIMATE = re.compile(r"batch_speedup\.csv: ([\d,.]+) core-hours, about ([\d,.]+) h of wall time")
 
 # The quick DAG measured on a fresh clone with `snakemake -j2 --config scale=quick` on the
-# 2-core development machine (README, "What quick shows"): the train jobs' benchmark files
+# 2-core development machine (docs/results.md, "What quick shows"): the train jobs' benchmark files
 # add up to 5,610 core-seconds, the whole DAG took 2,860 s of wall time.
 QUICK_TRAIN_CORE_S = 5610
 QUICK_WALL_S = 2860
