@@ -21,7 +21,9 @@ IGNORED = [f"results/{s}/{f}" for s in ("paper", "early")
                      f"{RUN}/checkpoint.broken-20261214T000000Z.pt", "logs/train/x.log", "tidy/fig4a.csv",
                      "fig4.csv", "claims.html")]
 IGNORED += ["results/quick/runs/x/progress.csv", "results/smoke/claims.md", "figures/quick/fig4a.png",
-            "figures/paper/tasks/chestpush_step09.png"]
+            "figures/paper/tasks/chestpush_step09.png",
+            # the README's examples: a2 train --out runs/..., snakemake --report report.html
+            "runs/gdk15/seed11/progress.csv", "runs/cp/eta0-taunone/seed11/run.json", "report.html"]
 
 
 def ignored(paths):
