@@ -101,3 +101,21 @@ def test_a_real_torch_checkpoint_passes_the_cheap_look(tmp_path):
     assert checkpoint_problem(tmp_path / "checkpoint.pt") is None
     (tmp_path / "cut.pt").write_bytes((tmp_path / "checkpoint.pt").read_bytes()[:-40])
     assert "unreadable" in checkpoint_problem(tmp_path / "cut.pt")
+
+
+def test_a_finished_run_of_other_budgets_is_marked_stale_with_the_fix(tmp_path):
+    """A run trained by hand with other epochs is finished, but not a run of its scale: the
+    workflow will not draw it, and a2 status says so with the same fix."""
+    from a2.cli.status import inspect
+    from a2.config import loop_config, to_dict
+
+    loop = to_dict(loop_config("pointreach", "smoke", 0.5, 0.3))
+    for name, epochs in (("same", loop["epochs"]), ("other", loop["epochs"] + 3)):
+        folder = make_run(tmp_path / name, rows=2, final=True)
+        info = {"task": "pointreach", "scale": "smoke", "eta": 0.5, "tau": 0.3, "epochs": epochs,
+                "loop": {**loop, "epochs": epochs}, "threads": 1, "batch": {"size": 1}}
+        (folder / "run.json").write_text(json.dumps(info))
+    assert inspect(tmp_path / "same").note == ""
+    note = inspect(tmp_path / "other").note
+    assert note.startswith("stale: trained with other loop settings than scale smoke has now (differs in epochs)")
+    assert "delete or move it aside and rerun" in note

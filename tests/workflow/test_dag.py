@@ -126,7 +126,8 @@ def test_no_a2_on_path_stops_before_any_job(workdir):
 @pytest.mark.slow
 def test_finished_runs_of_older_budgets_stop_the_plan(workdir):
     """A finished quick run trained before quick's budgets changed (GridDoorKey15 then had 1
-    cycle per epoch) must not be drawn as a run of today's quick: the plan stops and names it."""
+    cycle per epoch) must not be drawn as a run of today's quick: a plan that would draw it
+    stops and names it; a target that does not need it is not blocked."""
     import json
 
     from a2.config import loop_config, to_dict
@@ -142,6 +143,8 @@ def test_finished_runs_of_older_budgets_stop_the_plan(workdir):
     err = proc.stdout + proc.stderr
     assert "1 finished run(s) of scale=quick were trained with other loop settings" in err
     assert f"{run.dir('quick')} differs in cycles, grad_steps_per_episode" in err and f"rm -r {run.dir('quick')}" in err
+    # only the targets that draw it stop: Fig. 4b's runs are other runs, and it plans as before
+    assert "training runs planned" in snakemake(workdir, "-n", *NO_PROFILE, "fig4b", "--config", "scale=quick").stdout
     (d / "run.json").write_text(json.dumps({"loop": to_dict(loop_config("griddoorkey15", "quick", 0.75))}))
     assert "14 training runs planned" in snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick").stdout
 

@@ -50,14 +50,10 @@ SPEC = figspec.load(Path(workflow.basedir) / "config" / "figures.yaml")
 FIGURES = SPEC.figure_ids()
 PANELS = [p.id for p in SPEC.panels]
 RUNS = SPEC.runs(SEEDS)
-_STALE = figspec.stale_runs(RUNS, SCALE) if workflow.is_main_process else []  # jobs need not re-read
-if _STALE:
-    _dirs = [r.dir(SCALE) for r, _ in _STALE]
-    raise ValueError(
-        f"{len(_STALE)} finished run(s) of scale={SCALE} were trained with other loop settings than "
-        f"this scale has now (e.g. {_dirs[0]} differs in {', '.join(_STALE[0][1])}), so they cannot be "
-        f"drawn as its runs. Delete or move them aside and rerun, which trains them anew:\n  rm -r "
-        + " ".join(_dirs[:3]) + (f" ... ({len(_dirs)} in all)" if len(_dirs) > 3 else ""))
+# Finished runs trained with other loop settings than the scale has now (figspec.stale_runs):
+# they stop only the targets that would draw them (run_inputs), so one stale run does not
+# block the rest of its scale. Jobs need not re-read them.
+_STALE = dict(figspec.stale_runs(RUNS, SCALE)) if workflow.is_main_process else {}
 COST_TABLE_PATH = Path(workflow.basedir) / "config" / "cost_table.csv"
 COST_TABLE = figspec.read_cost_table(COST_TABLE_PATH)
 BATCH_SPEEDUPS = plancheck.read_speedups(Path(workflow.basedir) / "config" / "batch_speedup.csv")
@@ -261,7 +257,11 @@ def panel_runs(panel_id):
 
 
 def run_inputs(scale, runs):
-    """progress.csv files a figure needs; with allow_partial only those already there."""
+    """progress.csv files a figure needs; with allow_partial only those already there. A stale
+    run among them stops the plan here, naming it and the fix, before any job."""
+    stale = [(r, _STALE[r]) for r in runs if r in _STALE]
+    if stale:
+        raise ValueError(figspec.stale_message(stale, scale))
     files = [r.progress(scale) for r in runs]
     if config["allow_partial"]:
         files = [f for f in files if Path(f).exists()]

@@ -344,24 +344,35 @@ def read_cost_table(path: str | Path) -> dict[tuple[str, str, str], dict[str, fl
 
 def stale_runs(runs: Iterable[Run], scale: str, root: Path = Path(".")) -> list[tuple[Run, list[str]]]:
     """Finished runs whose run.json records other loop settings than ``scale`` gives now, with
-    the fields that differ (e.g. a ``quick`` run trained before its budgets changed). The
-    workflow skips finished runs, so these would otherwise be drawn as runs of this scale.
-    Runs whose run.json records no ``loop`` (written by hand or by other tools) are not judged."""
-    from a2.config import loop_config, to_dict
+    the fields that differ (``a2.config.stale_fields``; e.g. a ``quick`` run trained before its
+    budgets changed). The workflow skips finished runs, so these would otherwise be drawn as
+    runs of this scale. Runs whose run.json records no ``loop`` are not judged."""
+    from a2.config import stale_fields
 
     out = []
     for r in runs:
         if not (root / r.progress(scale)).exists():
             continue
         info, _ = read_info(root / r.dir(scale))
-        got = info.get("loop") if info is not None else None
-        if not isinstance(got, dict):
-            continue
-        want = to_dict(loop_config(r.task, scale, float(r.eta), None if r.tau == "none" else float(r.tau)))
-        diff = [k for k in sorted(set(got) | set(want)) if got.get(k) != want.get(k)]
+        diff = stale_fields((info or {}).get("loop"), r.task, scale, float(r.eta),
+                            None if r.tau == "none" else float(r.tau))
         if diff:
             out.append((r, diff))
     return out
+
+
+def stale_message(stale: list[tuple[Run, list[str]]], scale: str) -> str:
+    """What to say of finished runs that ``stale_runs`` found: which, how they differ, the fix
+    (the same words ``a2 status`` uses for such a run)."""
+    dirs = [r.dir(scale) for r, _ in stale]
+    return (f"[a2] error: {len(stale)} finished run(s) of scale={scale} were trained with other loop "
+            f"settings than this scale has now (e.g. {dirs[0]} differs in {', '.join(stale[0][1])}), so "
+            f"they cannot be drawn as its runs. {STALE_FIX}:\n  rm -r " + " ".join(dirs[:3])
+            + (f" ... ({len(dirs)} in all)" if len(dirs) > 3 else ""))
+
+
+STALE_FIX = "Delete or move them aside and rerun, which trains them anew"
+"""The fix for a stale run, in the plan's message and in ``a2 status``."""
 
 
 def cost_row(table: dict, task: str, agent: str, scale: str) -> dict[str, float] | None:
