@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 from pathlib import Path
+
+from a2.runs.folder import read_info
 
 
 def rate_pairs(columns: list[str]) -> list[tuple[str, str]]:
@@ -38,8 +39,9 @@ def differences(path: Path) -> dict[str, float]:
 
 
 def task_of(path: Path) -> str:
-    info = path.with_name("run.json")
-    return json.loads(info.read_text())["task"] if info.exists() else path.parent.parent.parent.name
+    """The run's task from its description (run.json, or run.partial.json while it trains)."""
+    info, _ = read_info(path.parent)
+    return str(info["task"]) if info and "task" in info else path.parent.parent.parent.name
 
 
 def main(argv: list[str] | None = None) -> int:
