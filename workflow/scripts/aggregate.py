@@ -4,7 +4,9 @@ One row per (panel, variant, seed, epoch[, subgoal]). Columns:
 figure, panel, task, agent, variant, name, label, eta, tau, seed, epoch, env_steps, subgoal, success.
 In panels of every study but ``subgoals``, success = test_success (the final goal reached
 without demonstrations) and subgoal is empty. In ``subgoals`` panels there is one row per
-subgoal i with success = demo_success_i (the demonstration-guided test of subgoal i).
+subgoal i with success = demo_success_i (the demonstration-guided test of subgoal i). A run
+whose run.json names ``success_rule: release`` is drawn from its release_* columns instead
+(the 2021 release's test-success rule, docs/method.md section 9).
 
 Run as a Snakemake script (rules aggregate_panel / aggregate_figure) or import
 ``aggregate_panel`` from tests.
@@ -19,6 +21,8 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import figspec  # noqa: E402
 from scriptlog import open_log  # noqa: E402
+
+from a2.runs.folder import read_info  # noqa: E402
 
 COLUMNS = ["figure", "panel", "task", "agent", "variant", "name", "label", "eta", "tau",
            "seed", "epoch", "env_steps", "subgoal", "success"]
@@ -36,11 +40,28 @@ class MissingRunsError(RuntimeError):
             "--config allow_partial=true (curves are then marked with their number of seeds).")
 
 
-def read_progress(path: Path, subgoals: bool = False) -> pd.DataFrame:
+SUCCESS_COLUMNS = {"last_step": ("test_success", "demo_success_"),
+                   "release": ("release_test_success", "release_demo_success_")}
+"""Per test-success rule (docs/method.md section 9): the final-goal column and the prefix of
+the guided columns that a figure draws for a run whose run.json names that ``success_rule``."""
+
+
+def run_success_rule(path: Path) -> str:
+    """The success rule a run's figures follow: its run.json's ``success_rule`` (runs from
+    before both rules were recorded were scored by ours, ``last_step``)."""
+    info, _ = read_info(Path(path).parent)
+    rule = (info or {}).get("success_rule", "last_step")
+    if rule not in SUCCESS_COLUMNS:
+        raise ValueError(f"{path}: run.json names an unknown success_rule {rule!r}")
+    return rule
+
+
+def read_progress(path: Path, subgoals: bool = False, rule: str = "last_step") -> pd.DataFrame:
     """epoch, env_steps, subgoal, success of one run (``subgoals``: one row per subgoal and
-    epoch from the demo_success_i columns); raises ValueError when the file is unusable."""
+    epoch from the guided columns), scored by ``rule``; raises ValueError when the file is unusable."""
+    final, guided = SUCCESS_COLUMNS[rule]
     df = pd.read_csv(path)
-    for col in ("epoch", "test_success"):
+    for col in ("epoch", final):
         if col not in df.columns:
             raise ValueError(f"{path}: no column {col!r} (has {', '.join(df.columns)})")
     if df.empty:
@@ -50,10 +71,10 @@ def read_progress(path: Path, subgoals: bool = False) -> pd.DataFrame:
     base = {"epoch": df["epoch"].astype(int),
             "env_steps": df["env_steps"] if "env_steps" in df.columns else pd.NA}
     if not subgoals:
-        return pd.DataFrame({**base, "subgoal": pd.NA, "success": df["test_success"].astype(float)})
-    cols = sorted((c for c in df.columns if c.startswith("demo_success_")), key=lambda c: int(c.rsplit("_", 1)[1]))
+        return pd.DataFrame({**base, "subgoal": pd.NA, "success": df[final].astype(float)})
+    cols = sorted((c for c in df.columns if c.startswith(guided)), key=lambda c: int(c.rsplit("_", 1)[1]))
     if not cols:
-        raise ValueError(f"{path}: no demo_success_<i> columns for a subgoals panel")
+        raise ValueError(f"{path}: no {guided}<i> columns for a subgoals panel")
     return pd.concat([pd.DataFrame({**base, "subgoal": int(c.rsplit("_", 1)[1]), "success": df[c].astype(float)})
                       for c in cols], ignore_index=True)
 
@@ -73,7 +94,7 @@ def aggregate_panel(spec: figspec.FigureSpec, panel_id: str, scale: str, seeds, 
                 missing.append(f"{run.progress(scale)} (not there)")
                 continue
             try:
-                df = read_progress(path, subgoals=panel.study == "subgoals")
+                df = read_progress(path, subgoals=panel.study == "subgoals", rule=run_success_rule(path))
             except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as err:
                 missing.append(f"{run.progress(scale)} (unreadable: {err})")
                 continue
