@@ -104,10 +104,11 @@ class Episode:
         if self.train:
             self.rec.step(action, self.obs, self.info["subgoal_goals"])
             run.env_steps += 1
-        if self.subgoal == self.last and float(reward) == 0.0:
+        achieved = float(reward) == 0.0  # the active subgoal holds after this step
+        if achieved and self.subgoal == self.last:
             # before any switch: the step that reaches an earlier subgoal is scored against it
             self.hold_steps += 1
-        if self.guided and self.subgoal < self.last and float(reward) == 0.0:
+        elif achieved and self.guided:
             if self.train:
                 self.rec.switch(self.subgoal)
             self.subgoal += 1

@@ -77,6 +77,7 @@ from a2.cli.train_args import add_arguments, planned_runs, validate  # noqa: F40
 from a2.errors import UsageError
 from a2.files import write_json, write_text, write_torch
 from a2.runs.folder import BrokenCheckpoint, RunFolder, acquire_lock, utc_stamp
+from a2.runs.layout import number
 from a2.runs.progress import rows_to_csv
 from a2.runs.provenance import code_state, peak_rss_mb
 
@@ -231,8 +232,7 @@ def first_line(args: argparse.Namespace, todo: list[RunFolder]) -> str:
     from a2.config import loop_config
 
     epochs = run_loop_config(args, todo[0].spec).epochs
-    runs = ", ".join(f"eta={f.spec.eta:g} tau={'none' if f.spec.tau is None else f'{f.spec.tau:g}'} "
-                     f"seed={f.spec.seed}" for f in todo)
+    runs = ", ".join(f"eta={number(f.spec.eta)} tau={number(f.spec.tau)} seed={f.spec.seed}" for f in todo)
     line = (f"a2 train: {args.task} / {args.agent}, scale {args.scale}, {epochs} epochs: "
             f"{len(todo)} run(s) in one batch ({runs})")
     solo = solo_epoch_seconds(args.task, args.agent, args.scale)
