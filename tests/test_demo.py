@@ -4,7 +4,7 @@ import numpy as np
 
 from a2.config import LoopConfig, agent_config
 from a2.demo import EpisodeRecorder, demo_segments
-from a2.envs.point import PointGridEnv
+from a2.envs.toy import PointGridEnv
 from a2.loop import Trainer
 
 

@@ -10,7 +10,7 @@ import pytest
 import torch
 
 from a2.config import LoopConfig, agent_config
-from a2.envs.point import PointGridEnv, PointReachEnv
+from a2.envs.toy import PointGridEnv, PointReachEnv
 from a2.loop import Trainer
 
 torch.set_num_threads(1)

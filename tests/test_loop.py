@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from a2.config import LoopConfig, agent_config
-from a2.envs.point import PointGridEnv, PointReachEnv
+from a2.envs.toy import PointGridEnv, PointReachEnv
 from a2.loop import RunSpec, Trainer
 
 torch.set_num_threads(1)
@@ -165,7 +165,7 @@ WORKERS = """
 import sys, warnings
 import torch
 from a2.config import LoopConfig, agent_config
-from a2.envs.point import PointReachEnv
+from a2.envs.toy import PointReachEnv
 from a2.loop import Trainer, flush_denormals, intra_op_threads_flush
 torch.set_num_threads(2)
 if sys.argv[1] == "late":

@@ -18,7 +18,7 @@ from a2.runs.layout import variant_dirname
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--task", required=True,
                    help="task: griddoorkey15|25|35 (dqn), chestpush, chestpickandplace, blockstack "
-                        "(ddpg, sac); toy tasks pointgrid (dqn), pointreach (ddpg, sac)")
+                        "(ddpg, sac)")
     p.add_argument("--agent", required=True, help="dqn (grid tasks) | ddpg | sac (robot tasks)")
     p.add_argument("--eta", type=float, default=0.0,
                    help="share of demonstrated episodes per cycle in [0, 1]; 0 = vanilla (default 0)")

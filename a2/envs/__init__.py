@@ -1,16 +1,23 @@
 """Task registry: the six tasks of the paper behind one goal-env contract (see ``goal_env``).
 
 ``make(task)`` builds the raw env (no gymnasium wrappers on the hot path);
-the same tasks are registered with gymnasium under ``a2/...`` ids for users. Besides the
-paper's tasks (kind ``grid``: discrete actions, DQN; kind ``robot``: continuous, DDPG and
-SAC), two toy goal tasks of kind ``toy`` (``a2.envs.point``) learn in seconds: the smoke
-and learning tests use them, and they are a first thing to try the library on (as
-Stable-Baselines3 ships its bit-flipping env).
+the same tasks are registered with gymnasium under ``a2/...`` ids for users. ``TASKS``
+holds the paper's tasks (kind ``grid``: discrete actions, DQN; kind ``robot``: continuous,
+DDPG and SAC) and whatever ``register_task`` adds: your own task, or the two toy tasks of
+``a2.envs.toy`` that the tests register (``import a2.envs.toy``), kept out of the
+registry, the ``--task`` help and the workflow otherwise, as Stable-Baselines3 keeps its
+bit-flipping env out of its algorithms.
+
+A subprocess (``a2 train`` started by a test or a script) imports the modules named in the
+environment variable ``A2_TASK_MODULES`` (comma-separated) once the paper's tasks are in,
+so that tasks they register are known there too: ``A2_TASK_MODULES=a2.envs.toy a2 train
+--task pointreach ...``.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -28,7 +35,7 @@ class TaskSpec:
     solver: str = ""
     """``module:Class`` of the scripted solver (see ``a2.envs.rollout.Policy``); "" for none."""
     kind: str = "grid"
-    """grid | robot (the paper's tasks) | toy (tiny tasks for tests and first steps)."""
+    """grid | robot (the paper's tasks) | toy (tiny tasks added by ``register_task``)."""
     discrete: bool = True
     """Discrete actions (DQN) or a [-1, 1] box (DDPG, SAC)."""
     subgoals: tuple[str, ...] = ()
@@ -59,15 +66,11 @@ TASKS: dict[str, TaskSpec] = {
         TaskSpec("blockstack", "a2/BlockStack-v0", "a2.envs.robot.block_stack:BlockStackEnv",
                  {}, "a2.envs.robot.block_stack:BlockStackSolver", "robot", False,
                  ("grasp base", "base placed", "grasp top", "stacked")),
-        TaskSpec("pointgrid", "a2/PointGrid-v0", "a2.envs.point:PointGridEnv", {}, "", "toy", True,
-                 ("waypoint", "goal")),
-        TaskSpec("pointreach", "a2/PointReach-v0", "a2.envs.point:PointReachEnv", {}, "", "toy", False,
-                 ("waypoint", "goal")),
     ]
 }
 
-PAPER_TASKS = tuple(name for name, spec in TASKS.items() if spec.kind != "toy")
-"""The six tasks of the paper, in the paper's order."""
+PAPER_TASKS = tuple(TASKS)
+"""The six tasks of the paper, in the paper's order (``TASKS`` may grow; this does not)."""
 
 
 def _load(path: str) -> Any:
@@ -97,6 +100,19 @@ def make_solver(task: str, env: gym.Env) -> Any:
     return _load(spec.solver)(env)
 
 
-for _spec in TASKS.values():
-    if _spec.gym_id not in gym.registry:
-        gym.register(id=_spec.gym_id, entry_point=_spec.entry_point, kwargs=dict(_spec.kwargs))
+def register_task(spec: TaskSpec) -> None:
+    """Add ``spec`` to ``TASKS`` and to gymnasium's registry; registering the same spec twice
+    is harmless, another spec under a name already taken is refused."""
+    known = TASKS.get(spec.name)
+    if known is not None and known != spec:
+        raise ValueError(f"task {spec.name!r} is registered already, as {known.entry_point}")
+    TASKS[spec.name] = spec
+    if spec.gym_id not in gym.registry:
+        gym.register(id=spec.gym_id, entry_point=spec.entry_point, kwargs=dict(spec.kwargs))
+
+
+for _spec in list(TASKS.values()):
+    register_task(_spec)
+
+for _module in filter(None, (m.strip() for m in os.environ.get("A2_TASK_MODULES", "").split(","))):
+    importlib.import_module(_module)

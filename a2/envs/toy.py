@@ -1,5 +1,11 @@
 """Two tiny goal envs that follow the goal-env contract, for the learning core's tests.
 
+Importing this module registers them as tasks ``pointgrid`` (DQN) and ``pointreach`` (DDPG,
+SAC) of kind ``toy`` (``a2.envs.register_task``); they are not among the paper's tasks, so
+``a2 train`` knows them only where this module was imported (the tests' ``conftest.py``, or
+``A2_TASK_MODULES=a2.envs.toy`` for a subprocess). They learn in seconds: a first thing to
+try the library on.
+
 ``PointReachEnv`` (continuous, for DDPG/SAC): a point in the unit square moves by
 ``0.1 * action``; subgoal 0 is a random waypoint, subgoal 1 (the final goal) a random
 target. ``PointGridEnv`` (discrete, for DQN): an agent on an n x n grid moves with
@@ -16,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from a2.envs import TaskSpec, register_task
 from a2.envs.goal_env import GoalEnvMixin
 
 
@@ -113,3 +120,13 @@ class PointGridEnv(_TwoSubgoalEnv):
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"]))
         on_goal = bool(self.goal_achieved(self._pos, self._goal))
         return obs, reward, on_goal, (not on_goal) and self._t >= self.max_episode_steps, self._info()
+
+
+TOY_TASKS = (
+    TaskSpec("pointgrid", "a2/PointGrid-v0", "a2.envs.toy:PointGridEnv", {}, "", "toy", True,
+             ("waypoint", "goal")),
+    TaskSpec("pointreach", "a2/PointReach-v0", "a2.envs.toy:PointReachEnv", {}, "", "toy", False,
+             ("waypoint", "goal")),
+)
+for _spec in TOY_TASKS:
+    register_task(_spec)
