@@ -8,15 +8,13 @@ subgoal it shows and its step (for ChestPush: the paper's row of stages). ``--fr
 (the strip keeps the key frames only). Earlier ``<task>_step*.png`` files in DIR are
 removed first, so DIR always holds one episode. Generic over the goal-env contract: any task
 whose env accepts ``render_mode="rgb_array"`` and has a scripted solver works.
-Frames are written with numpy and zlib only; the captioned strip with matplotlib.
+Frames are written with Pillow; the captioned strip with matplotlib.
 """
 
 from __future__ import annotations
 
 import argparse
-import struct
 import sys
-import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,7 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def write_png(path: Path, image: np.ndarray) -> None:
-    """Write an ``H x W x 3`` (RGB) or ``H x W x 4`` (RGBA) uint8 array as a PNG."""
+    """Write an ``H x W x 3`` (RGB) or ``H x W x 4`` (RGBA) image as a PNG; floats in [0, 1]
+    are scaled to 0-255, anything else is clipped to uint8."""
+    from PIL import Image
+
     img = np.asarray(image)
     if img.dtype != np.uint8:
         if np.issubdtype(img.dtype, np.floating) and img.size and img.max() <= 1.0:
@@ -50,16 +51,7 @@ def write_png(path: Path, image: np.ndarray) -> None:
         img = np.clip(img, 0, 255).astype(np.uint8)
     if img.ndim != 3 or img.shape[2] not in (3, 4) or img.shape[0] < 1 or img.shape[1] < 1:
         raise ValueError(f"expected an H x W x 3 or H x W x 4 image, got shape {img.shape}")
-    h, w, c = img.shape
-    # Every scanline starts with filter type 0 (none).
-    raw = np.concatenate([np.zeros((h, 1), np.uint8), img.reshape(h, w * c)], axis=1).tobytes()
-
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-
-    header = struct.pack(">IIBBBBB", w, h, 8, 2 if c == 3 else 6, 0, 0, 0)
-    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
-    Path(path).write_bytes(png)
+    Image.fromarray(img, "RGB" if img.shape[2] == 3 else "RGBA").save(path, format="PNG")
 
 
 def strip(frames: list[np.ndarray], gap: int = STRIP_GAP) -> np.ndarray:

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import struct
-import zlib
-
 import numpy as np
 import pytest
 
@@ -18,25 +15,12 @@ def a2_main(monkeypatch, argv):
 
 
 def read_png(path) -> np.ndarray:
-    """Minimal decoder for the PNGs we write (8-bit RGB/RGBA, filter 0), checking CRCs."""
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n"
-    pos, idat, header = 8, b"", None
-    while pos < len(data):
-        (length,) = struct.unpack(">I", data[pos : pos + 4])
-        kind, body = data[pos + 4 : pos + 8], data[pos + 8 : pos + 8 + length]
-        (crc,) = struct.unpack(">I", data[pos + 8 + length : pos + 12 + length])
-        assert crc == zlib.crc32(kind + body)
-        if kind == b"IHDR":
-            header = struct.unpack(">IIBBBBB", body)
-        elif kind == b"IDAT":
-            idat += body
-        pos += 12 + length
-    w, h, depth, color, *_ = header
-    channels = {2: 3, 6: 4}[color]
-    rows = np.frombuffer(zlib.decompress(idat), np.uint8).reshape(h, 1 + w * channels)
-    assert depth == 8 and (rows[:, 0] == 0).all()
-    return rows[:, 1:].reshape(h, w, channels)
+    """The PNG's pixels, decoded by Pillow (which also checks its chunks' CRCs)."""
+    from PIL import Image
+
+    with Image.open(path) as im:
+        assert im.format == "PNG"
+        return np.asarray(im)
 
 
 def test_png_round_trip_and_matplotlib_reads_it(tmp_path):
@@ -49,6 +33,14 @@ def test_png_round_trip_and_matplotlib_reads_it(tmp_path):
     np.testing.assert_array_equal((back[..., :3] * 255).round().astype(np.uint8), img)
     with pytest.raises(ValueError):
         write_png(tmp_path / "b.png", np.zeros((4, 4)))
+
+
+def test_png_keeps_alpha_and_scales_float_images(tmp_path):
+    rgba = np.random.default_rng(1).integers(0, 256, (3, 4, 4), dtype=np.uint8)
+    write_png(tmp_path / "rgba.png", rgba)
+    np.testing.assert_array_equal(read_png(tmp_path / "rgba.png"), rgba)
+    write_png(tmp_path / "f.png", np.full((2, 2, 3), 1.0))
+    assert (read_png(tmp_path / "f.png") == 255).all()
 
 
 def test_strip_puts_frames_side_by_side():
