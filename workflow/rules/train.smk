@@ -50,6 +50,7 @@ for _g in TRAIN_GROUPS:
             runs=_g.run_flags(),
             task=_g.task,
             agent=_g.agent,
+            history=f"results/{SCALE}/logs/train/{_g.stem}.history.log",
         threads: config["train_threads"]
         # longest first: with few cores (-j2) the long batches (e.g. quick's GridDoorKey15)
         # must not be left to the end, where they would run alone
@@ -57,10 +58,17 @@ for _g in TRAIN_GROUPS:
         resources:
             runtime=_group_runtime(_g),
             mem_mb=config["mem_mb_train"] * len(_g.runs),
+        # Snakemake removes a job's log before each attempt, which would lose the lines of
+        # a batch stopped by Ctrl-C. So the declared log is a link to <stem>.history.log
+        # (not declared, never removed), and every attempt appends to it after a dated
+        # separator. (The shell string is read when the job runs, after this loop, so
+        # per-group values go through params.)
         shell:
+            "ln -sfn $(basename {params.history}) {log}; "
+            "{{ echo \"=== $(date -u +%Y-%m-%dT%H:%M:%SZ) {rule}: a2 train, attempt started ===\"; "
             "OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} "
             "a2 train --task {params.task} --agent {params.agent} {params.runs} "
-            f"--scale {SCALE} " "--threads {threads} --out {params.out} >> {log} 2>&1"
+            f"--scale {SCALE} " "--threads {threads} --out {params.out}; }} >> {log} 2>&1"
 
 
 rule ceiling:
