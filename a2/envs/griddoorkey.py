@@ -28,11 +28,13 @@ Speed: minigrid builds an egocentric image observation at every step and reset;
 this env never does (the task only ever sees the 9-dim state), it keeps the agent,
 key and door in plain Python ints and updates minigrid's ``Grid`` in place, so that
 ``render_mode="rgb_array"`` still draws the world with minigrid's own renderer.
+
+Neighbours: ``griddoorkey_layout`` (the moves of the actions, drawing and checking layouts),
+``griddoorkey_solver`` (the scripted solver).
 """
 
 from __future__ import annotations
 
-from collections import deque
 from typing import Any
 
 import numpy as np
@@ -43,13 +45,15 @@ from minigrid.core.world_object import Door, Goal, Key
 from minigrid.minigrid_env import MiniGridEnv
 
 from a2.envs.goal_env import GoalEnvMixin
+from a2.envs.griddoorkey_layout import FORWARD, LEFT, RIGHT, STEP, Layout, check_layout, draw_layout
+from a2.envs.griddoorkey_solver import GridDoorKeySolver
+
+# The solver and the actions lived here before the split; they are still imported from here
+# (the registry's solver path ``a2.envs.griddoorkey:GridDoorKeySolver``, the tests, users).
+__all__ = ["FORWARD", "LEFT", "RIGHT", "GridDoorKeyEnv", "GridDoorKeySolver", "default_horizon"]
 
 PAPER_HORIZONS = {15: 40, 25: 50, 35: 70}
 """T of the paper's three sizes."""
-
-LEFT, RIGHT, FORWARD = 0, 1, 2
-_STEP = ((1, 0), (0, 1), (-1, 0), (0, -1))
-"""Cell offset of one forward move for each heading (minigrid's convention)."""
 
 MISSION = "pick up the key, open the door, then get to the green goal"
 
@@ -130,25 +134,7 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
     # ------------------------------------------------------------------ reset
     def _gen_grid(self, width: int, height: int) -> None:
         """Draw a new random layout (minigrid's hook; ``reset`` calls it)."""
-        n, wx = self.size, self.wall_x
-        left_w, right_w, rows = wx - 1, n - 2 - wx, n - 2
-        left_cells = left_w * rows
-        # One call for all draws: door row, agent cell, key cell (distinct from the
-        # agent's), heading and goal cell.
-        goal_w, goal_h = max(right_w - 1, 1), max(rows - 2, 1)  # the release's goal box
-        door_y, a, k, heading, goal = (
-            int(v)
-            for v in self.np_random.integers(0, (rows, left_cells, left_cells - 1, 4, goal_w * goal_h))
-        )
-        if k >= a:
-            k += 1
-        self._layout(
-            (1 + a % left_w, 1 + a // left_w),
-            heading,
-            (1 + k % left_w, 1 + k // left_w),
-            1 + door_y,
-            (wx + 1 + goal % goal_w, (2 if rows > 2 else 1) + goal // goal_w),
-        )
+        self._layout(*draw_layout(self.np_random, self.size))
 
     def place(
         self,
@@ -168,25 +154,8 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
         agent may then also stand in the doorway or the right room).
         Keeps the step count and the active goal.
         """
-        n, wx = self.size, self.wall_x
         agent_pos, key_pos, goal_pos = (tuple(int(v) for v in p) for p in (agent_pos, key_pos, goal_pos))
-
-        def inside(p: tuple[int, int], lo: int, hi: int) -> bool:
-            return lo <= p[0] <= hi and 1 <= p[1] <= n - 2
-
-        if not 1 <= int(door_y) <= n - 2:
-            raise ValueError(f"door_y must be in 1..{n - 2}, got {door_y}")
-        if not inside(key_pos, 1, wx - 1):
-            raise ValueError(f"the key must be in the left room (x 1..{wx - 1}), got {key_pos}")
-        if not inside(goal_pos, wx + 1, n - 2):
-            raise ValueError(f"the goal must be in the right room (x {wx + 1}..{n - 2}), got {goal_pos}")
-        agent_ok = inside(agent_pos, 1, wx - 1) or (
-            door_open and (inside(agent_pos, wx + 1, n - 2) or agent_pos == (wx, int(door_y)))
-        )
-        if not agent_ok or (agent_pos == key_pos and not carrying_key) or agent_pos == goal_pos:
-            raise ValueError(f"agent cell {agent_pos} is not a free cell of this layout")
-        if not 0 <= int(agent_dir) <= 3:
-            raise ValueError(f"agent_dir must be 0..3, got {agent_dir}")
+        check_layout(self.size, Layout(agent_pos, agent_dir, key_pos, door_y, goal_pos), carrying_key, door_open)
         self._layout(agent_pos, int(agent_dir), key_pos, int(door_y), goal_pos, carrying_key, door_open)
         return self._obs()
 
@@ -255,7 +224,7 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
         terminated = False
         if a == FORWARD:
             x, y = self.agent_pos
-            dx, dy = _STEP[self.agent_dir]
+            dx, dy = STEP[self.agent_dir]
             nx, ny = x + dx, y + dy
             n = self.size
             if nx == self.wall_x:
@@ -317,79 +286,3 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
     def set_goal_index(self, i: int) -> dict[str, np.ndarray]:
         self.goal_index = self.check_goal_index(i)
         return self._obs()
-
-
-class GridDoorKeySolver:
-    """Scripted solver: shortest action sequences (breadth-first search over cell and
-    heading, with the env's three actions) to the key, then the door, then the goal.
-
-    It reads the env's state (agent pose, what it carries, whether the door is open)
-    and acts only through actions; the next target follows from that state, so it
-    also works from any mid-episode state.
-    """
-
-    def __init__(self, env: Any) -> None:
-        self.env = env.unwrapped
-        self._plan: deque[tuple[tuple[int, int, int], int]] = deque()
-
-    def reset(self) -> None:
-        self._plan.clear()
-
-    def target(self) -> tuple[int, int]:
-        """The cell the solver heads for now."""
-        e = self.env
-        if not e.carrying_key:
-            return e.key_pos
-        if not e.door_open:
-            return e.door_pos
-        return e.goal_pos
-
-    def act(self, obs: Any = None) -> int:
-        e = self.env
-        state = (e.agent_pos[0], e.agent_pos[1], e.agent_dir)
-        if not self._plan or self._plan[0][0] != state:
-            self._plan = deque(self.plan(state, self.target()))
-        if not self._plan:  # already on the target (the episode has ended)
-            return LEFT
-        return self._plan.popleft()[1]
-
-    def plan(self, start: tuple[int, int, int], target: tuple[int, int]) -> list[tuple[tuple[int, int, int], int]]:
-        """Shortest list of (state before, action) from ``start`` into ``target``."""
-        e = self.env
-        n, wx = e.size, e.wall_x
-        door = e.door_pos
-        door_passable = e.door_open or e.carrying_key
-
-        def free(x: int, y: int) -> bool:
-            if not (0 < x < n - 1 and 0 < y < n - 1):
-                return False
-            if x == wx:
-                return y == door[1] and door_passable
-            if (x, y) == e.goal_pos:  # ends the episode: only as the target
-                return target == e.goal_pos
-            return True
-
-        if start[:2] == target:
-            return []
-        parent: dict[tuple[int, int, int], tuple[tuple[int, int, int], int]] = {start: (start, -1)}
-        queue = deque([start])
-        while queue:
-            s = queue.popleft()
-            x, y, d = s
-            dx, dy = _STEP[d]
-            moves = [((x, y, (d - 1) % 4), LEFT), ((x, y, (d + 1) % 4), RIGHT)]
-            if free(x + dx, y + dy):
-                moves.append(((x + dx, y + dy, d), FORWARD))
-            for nxt, a in moves:
-                if nxt in parent:
-                    continue
-                parent[nxt] = (s, a)
-                if nxt[:2] == target:
-                    path = []
-                    while nxt != start:
-                        prev, act = parent[nxt]
-                        path.append((prev, act))
-                        nxt = prev
-                    return path[::-1]
-                queue.append(nxt)
-        raise RuntimeError(f"GridDoorKeySolver: no path from {start} to {target}")
