@@ -1,9 +1,4 @@
-"""Shared scene of the robot tasks: a Franka Panda on a table, Cartesian control through IK.
-
-Frame: the table top is the plane z = 0, the arm's base stands at (-0.6, 0, 0) and the
-tasks use the part of the table in front of it (|x|, |y| <= about 0.25). The end effector
-is the Panda's ``panda_grasptarget`` link (the point between the finger pads), always
-commanded to point straight down with the fingers closing along the world y axis.
+"""Base env of the robot tasks: a Franka Panda on a table, Cartesian control through IK.
 
 One env step = one IK solve + ``n_substeps`` physics steps of 0.002 s: the control period.
 Ours is 20 substeps (0.04 s, 25 Hz, the period the 2021 release's ``dt`` names); the release
@@ -20,8 +15,10 @@ Models are loaded once in ``__init__``; ``reset`` only moves bodies and joints, 
 costs well under the 5 ms budget. Subclasses build their objects in ``_build_scene``,
 place them in ``_reset_scene`` and define the goal layout in ``_goals``.
 
-Neighbours: ``bullet`` (pybullet, quiet, and the bound hot-path client), ``urdf`` (the
-chest models as URDF text), ``solver`` (the base of the scripted solvers).
+Neighbours: ``bullet`` (pybullet, quiet, and the bound hot-path client), ``scene`` (the
+table, the blocks, the camera), ``panda`` (the arm: its model, start pose and motor
+commands), ``observation`` (the observation's layout and the batched state read), ``urdf``
+(the chest models as URDF text), ``solver`` (the base of the scripted solvers).
 """
 
 from __future__ import annotations
@@ -32,25 +29,15 @@ import gymnasium as gym
 import numpy as np
 
 from a2.envs.goal_env import GoalEnvMixin
-from a2.envs.robot.bullet import RawClient, bullet_client, p, pybullet_data, quiet_banner
+from a2.envs.robot import panda, scene
+from a2.envs.robot.bullet import connect, p
+from a2.envs.robot.observation import observation_layout, read_state
+from a2.envs.robot.panda import MAX_WIDTH, ROBOT_BASE
+from a2.envs.robot.scene import BLOCK_COLOURS, BLOCK_SIZE, HALF
 
-BLOCK_SIZE = 0.03
-HALF = BLOCK_SIZE / 2
-MAX_WIDTH = 0.08
-"""Full finger opening of the Panda gripper (two fingers, 4 cm each)."""
-
-_ARM = list(range(7))
-_FINGERS = [9, 10]
-_EE = 11
-_ARM_FORCE = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
-_LOWER = [-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671]
-_UPPER = [2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671]
-_REST = [0.0, 0.4, 0.0, -2.2, 0.0, 2.6, 0.785]
-_DOWN = p.getQuaternionFromEuler([np.pi, 0.0, 0.0])
-
-ROBOT_BASE = (-0.6, 0.0, 0.0)
-
-BLOCK_COLOURS = [(0.85, 0.2, 0.15, 1.0), (0.15, 0.35, 0.85, 1.0), (0.2, 0.7, 0.3, 1.0)]
+# The scene's and the arm's constants lived here before the split; they are still imported
+# from here (the tasks' modules, users).
+__all__ = ["BLOCK_COLOURS", "BLOCK_SIZE", "HALF", "MAX_WIDTH", "ROBOT_BASE", "RobotGoalEnv"]
 
 
 class RobotGoalEnv(GoalEnvMixin, gym.Env):
@@ -92,72 +79,21 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
             self.n_substeps = int(n_substeps)
         self.render_mode = render_mode
         self.max_episode_steps = int(max_episode_steps) if max_episode_steps is not None else self.T
-        self._connect(p.GUI if render_mode == "human" else p.DIRECT)
-        self._build_table_robot_blocks()
+        self._p, self._raw = connect(render_mode == "human", self.timestep,
+                                     (self.camera_distance, self.camera_yaw, self.camera_pitch, self.camera_target))
+        # body ids follow the order of creation: floor, table, arm, blocks, then the task's models
+        self.floor, self.table = scene.build_table(self._p)
+        self.robot = panda.load_panda(self._p)
+        self.blocks = scene.make_blocks(self._p, self.n_blocks)
         self._build_scene()
         self._solve_start_pose()
         self._make_spaces()
 
-    def _connect(self, mode: int) -> None:
-        """One physics client per env, its hot-path calls bound (``RawClient``)."""
-        with quiet_banner():
-            self._p = bullet_client.BulletClient(connection_mode=mode)
-        c = self._p
-        self._raw = RawClient(c._client)
-        c.resetSimulation()
-        c.setAdditionalSearchPath(pybullet_data.getDataPath())
-        c.setTimeStep(self.timestep)
-        c.setGravity(0, 0, -9.81)
-        c.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
-        if mode == p.GUI:
-            c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
-            c.resetDebugVisualizerCamera(self.camera_distance, self.camera_yaw, self.camera_pitch,
-                                         list(self.camera_target))
-
-    def _build_table_robot_blocks(self) -> None:
-        c = self._p
-        # table: a static 1.1 x 1.0 x 0.05 slab whose top is z = 0, and a floor 0.4 m below it
-        # (catches whatever is knocked off the table)
-        self.floor = c.createMultiBody(0, c.createCollisionShape(p.GEOM_PLANE), -1, [0.0, 0.0, -0.4])
-        half = [0.55, 0.5, 0.025]
-        col = c.createCollisionShape(p.GEOM_BOX, halfExtents=half)
-        vis = c.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=[0.82, 0.78, 0.72, 1])
-        self.table = c.createMultiBody(0, col, vis, [-0.2, 0.0, -0.025])
-        c.changeDynamics(self.table, -1, lateralFriction=0.5)
-
-        self.robot = c.loadURDF("franka_panda/panda.urdf", ROBOT_BASE, useFixedBase=True)
-        for j in _FINGERS:
-            c.changeDynamics(self.robot, j, lateralFriction=1.5, spinningFriction=0.002)
-        # couple the fingers like the real gripper's rack: they always move symmetrically
-        gear = c.createConstraint(self.robot, _FINGERS[0], self.robot, _FINGERS[1], p.JOINT_GEAR,
-                                  [1, 0, 0], [0, 0, 0], [0, 0, 0])
-        c.changeConstraint(gear, gearRatio=-1, erp=0.1, maxForce=50)
-
-        self.blocks = []
-        bhalf = [HALF] * 3
-        bcol = c.createCollisionShape(p.GEOM_BOX, halfExtents=bhalf)
-        for k in range(self.n_blocks):
-            bvis = c.createVisualShape(p.GEOM_BOX, halfExtents=bhalf, rgbaColor=BLOCK_COLOURS[k])
-            b = c.createMultiBody(0.05, bcol, bvis, [0.0, 0.3 * k, HALF])
-            c.changeDynamics(b, -1, lateralFriction=1.0, spinningFriction=0.001, rollingFriction=0.0)
-            self.blocks.append(b)
-
     def _solve_start_pose(self) -> None:
-        """Joint configuration of the start pose: solved once here, reused at every reset."""
-        c = self._p
-        self._ik_kw = dict(
-            lowerLimits=_LOWER + [0.0, 0.0],
-            upperLimits=_UPPER + [0.04, 0.04],
-            jointRanges=[u - lo for u, lo in zip(_UPPER, _LOWER)] + [0.04, 0.04],
-            restPoses=_REST + [0.0, 0.0],
-        )
-        for j, q in enumerate(_REST):
-            c.resetJointState(self.robot, j, q)
-        for _ in range(40):
-            q = self._ik(self.start_gripper)
-            for j in _ARM:
-                c.resetJointState(self.robot, j, q[j])
-        self._start_q = [float(v) for v in q[:7]]
+        """Joint configuration of the start pose (solved once here, reused at every reset) and
+        the arm controller's settings."""
+        self._ik_kw = panda.ik_options()
+        self._start_q = panda.solve_start_pose(self._p, self.robot, self.start_gripper, self._ik)
         self._kp = [self.position_gain] * 7
         self._kd = [1.0] * 7
         self._ws_low = np.asarray(self.workspace_low, dtype=np.float64)
@@ -190,23 +126,8 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
         return self.timestep * self.n_substeps
 
     def observation_slices(self) -> dict[str, slice]:
-        """The named parts of the observation vector, in the order ``_read_state`` and ``_obs``
-        write them: gripper position and velocity, finger width and its rate (grasping tasks),
-        per block k its position, position relative to the gripper, Euler angles, linear and
-        angular velocity, the chest's joint position and velocity, and the commanded point's lead."""
-        sizes = [("grip", 3), ("grip_vel", 3)]
-        if self.grasping:
-            sizes += [("width", 1), ("width_vel", 1)]
-        for k in range(self.n_blocks):
-            sizes += [(f"block{k}{part}", 3) for part in ("", "_rel", "_euler", "_vel", "_ang_vel")]
-        if self.has_chest:
-            sizes += [("chest_joint", 1), ("chest_joint_vel", 1)]
-        sizes += [("lead", 3)]
-        out, at = {}, 0
-        for name, n in sizes:
-            out[name] = slice(at, at + n)
-            at += n
-        return out
+        """The named parts of the observation vector (``observation.observation_layout``)."""
+        return observation_layout(self.grasping, self.n_blocks, self.has_chest)
 
     # ------------------------------------------------------------------ subclass hooks
     def _build_scene(self) -> None:
@@ -229,9 +150,7 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
 
     # ------------------------------------------------------------------ helpers
     def _ik(self, target) -> tuple:
-        return self._raw.calculateInverseKinematics(
-            self.robot, _EE, list(target), _DOWN, maxNumIterations=20, **self._ik_kw
-        )
+        return panda.solve_ik(self._raw, self.robot, target, self._ik_kw)
 
     def commanded_point(self, previous: np.ndarray, grip: np.ndarray, move: np.ndarray) -> np.ndarray:
         """The arm controller's next commanded point (the IK target) after displacement ``move``."""
@@ -240,35 +159,19 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
         return np.minimum(np.maximum(target, self._ws_low), self._ws_high)
 
     def place_block(self, k: int, xyz, yaw: float = 0.0) -> None:
-        q = self._p.getQuaternionFromEuler([0.0, 0.0, yaw])
-        self._p.resetBasePositionAndOrientation(self.blocks[k], list(xyz), q)
-        self._p.resetBaseVelocity(self.blocks[k], [0, 0, 0], [0, 0, 0])
+        scene.place_block(self._p, self.blocks[k], xyz, yaw)
 
     def _read_state(self) -> None:
-        """One batched read of everything the observation and the goals need.
-
-        Builds the flat observation vector (float64) and the views the goals use.
-        """
-        c = self._raw
-        ls = c.getLinkState(self.robot, _EE, computeLinkVelocity=1)
-        g = ls[4]
-        vals = [*g, *ls[6]]
+        """One batched read of everything the observation and the goals need (``read_state``):
+        the flat observation vector (float64) and the views the goals use."""
+        state = read_state(self._raw, self.robot, self.blocks, self.grasping, self.chest if self.has_chest else None)
         if self.grasping:
-            (q1, v1, _, _), (q2, v2, _, _) = c.getJointStates(self.robot, _FINGERS)
-            self.width = q1 + q2
-            vals += (self.width, v1 + v2)
-        bpos = []
-        for b in self.blocks:
-            pos, orn = c.getBasePositionAndOrientation(b)
-            lin, ang = c.getBaseVelocity(b)
-            vals += (*pos, pos[0] - g[0], pos[1] - g[1], pos[2] - g[2], *c.getEulerFromQuaternion(orn), *lin, *ang)
-            bpos.append(pos)
+            self.width = state.width
         if self.has_chest:
-            self.joint_pos, jv = c.getJointState(self.chest, 0)[:2]
-            vals += (self.joint_pos, jv)
-        self._obs_vec = np.array(vals)
+            self.joint_pos = state.chest_joint
+        self._obs_vec = state.vector
         self.grip_pos = self._obs_vec[0:3]
-        self.block_pos = np.array(bpos)
+        self.block_pos = state.block_pos
 
     def _obs(self) -> dict[str, np.ndarray]:
         achieved, subgoals = self._goals()
@@ -304,21 +207,14 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
         options = options or {}
         goal_index = self.check_goal_index(options.get("goal_index", self.n_subgoals - 1))
         c = self._p
-        # park the movable bodies far apart first, so that no contact of the last episode
-        # survives into this one (same seed => same episode, whatever ran before)
-        for k, b in enumerate(self.blocks):
-            c.resetBasePositionAndOrientation(b, [3.0 + k, 3.0, 1.0], [0, 0, 0, 1])
-        for j, q in enumerate(self._start_q):
-            c.resetJointState(self.robot, j, q, 0.0)
+        # park the movable bodies out of contact first (``scene.park_blocks`` says why), then
+        # refresh the contacts before anything is placed
+        scene.park_blocks(c, self.blocks)
+        panda.place_arm(c, self.robot, self._start_q)
         self._park_scene()
         c.performCollisionDetection()
-        c.setJointMotorControlArray(self.robot, _ARM, p.POSITION_CONTROL, targetPositions=self._start_q,
-                                    forces=_ARM_FORCE)
         w0 = 0.0 if not self.grasping else MAX_WIDTH / 2
-        for j in _FINGERS:
-            c.resetJointState(self.robot, j, w0, 0.0)
-        c.setJointMotorControlArray(self.robot, _FINGERS, p.POSITION_CONTROL, targetPositions=[w0, w0],
-                                    forces=[self.finger_force] * 2)
+        panda.hold_start_pose(c, self.robot, self._start_q, w0, self.finger_force)
         self._latched = False
         self._target = np.asarray(self.start_gripper, dtype=np.float64)
         self._reset_scene()
@@ -336,13 +232,9 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
         # max_lead per axis (so a blocked arm does not wind up) and stays inside the workspace box
         target = self.commanded_point(self._target, self.grip_pos, a[:3])
         self._target = target
-        q = self._ik(target)
-        c.setJointMotorControlArray(self.robot, _ARM, p.POSITION_CONTROL, targetPositions=q[:7],
-                                    forces=_ARM_FORCE, positionGains=self._kp, velocityGains=self._kd)
+        panda.drive_arm(c, self.robot, self._ik(target), self._kp, self._kd)
         if self.grasping:
-            half_w = 0.25 * MAX_WIDTH * (1.0 - a[3])
-            c.setJointMotorControlArray(self.robot, _FINGERS, p.POSITION_CONTROL,
-                                        targetPositions=[half_w, half_w], forces=[self.finger_force] * 2)
+            panda.drive_fingers(c, self.robot, a[3], self.finger_force)
         for _ in range(self.n_substeps):
             c.stepSimulation()
         self._steps += 1
@@ -375,16 +267,8 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
     def render(self):
         if self.render_mode != "rgb_array":
             return None
-        c = self._p
-        w, h = 480, 360
-        view = c.computeViewMatrixFromYawPitchRoll(
-            list(self.camera_target), self.camera_distance, self.camera_yaw, self.camera_pitch, 0.0, 2
-        )
-        proj = c.computeProjectionMatrixFOV(50.0, w / h, 0.05, 5.0)
-        img = c.getCameraImage(w, h, view, proj, renderer=p.ER_TINY_RENDERER,
-                               lightDirection=[0.4, -0.6, 1.0], shadow=0)
-        rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (h, w, 4))
-        return rgba[:, :, :3].copy()
+        return scene.camera_image(self._p, self.camera_target, self.camera_distance, self.camera_yaw,
+                                  self.camera_pitch)
 
     def close(self) -> None:
         if getattr(self, "_p", None) is not None:

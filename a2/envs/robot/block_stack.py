@@ -21,8 +21,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from a2.envs.robot.base import BLOCK_SIZE, HALF, MAX_WIDTH, RobotGoalEnv
+from a2.envs.robot.base import RobotGoalEnv
 from a2.envs.robot.bullet import p
+from a2.envs.robot.panda import MAX_WIDTH
+from a2.envs.robot.scene import BLOCK_SIZE, HALF
 from a2.envs.robot.solver import ScriptedSolver
 
 GRASP_DZ = 0.005

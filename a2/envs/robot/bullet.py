@@ -3,7 +3,7 @@
 pybullet's C code prints a banner on import (build time, on fd 2) and on every connect
 (``argv[0]=``, on fd 1), noise in every log; ``quiet_banner`` filters exactly those lines
 and passes anything else (a real error) through. ``RawClient`` binds the calls of the
-step's hot path to one physics client.
+step's hot path to one physics client; ``connect`` starts a task's client with both.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import functools
 import os
 import sys
 import tempfile
-from typing import Any, Iterator
+from typing import Any, Iterator, Sequence
 
 BANNER = ("pybullet build time:", "argv[0]=")
 """Lines pybullet's C code prints on import (build time, on fd 2) and on every connect
@@ -63,7 +63,7 @@ with quiet_banner():
 import pybullet_data  # noqa: E402  (after pybullet, whose import prints the banner)
 from pybullet_utils import bullet_client  # noqa: E402
 
-__all__ = ["RawClient", "bullet_client", "load_urdf_text", "p", "pybullet_data", "quiet_banner"]
+__all__ = ["RawClient", "bullet_client", "connect", "load_urdf_text", "p", "pybullet_data", "quiet_banner"]
 
 
 
@@ -92,3 +92,26 @@ class RawClient:
         for name in self.HOT:
             setattr(self, name, functools.partial(getattr(p, name), physicsClientId=client_id))
         self.getEulerFromQuaternion = p.getEulerFromQuaternion
+
+
+def connect(gui: bool, timestep: float, camera: tuple[float, float, float, Sequence[float]]
+            ) -> tuple[bullet_client.BulletClient, RawClient]:
+    """One physics client of one env (GUI or headless), and its hot-path calls bound.
+
+    Gravity, the time step and pybullet_data's models on the search path; contact pairs in a
+    fixed order, so that a seed gives the same episode every time. ``camera`` is the GUI's
+    view: (distance, yaw, pitch, target)."""
+    mode = p.GUI if gui else p.DIRECT
+    with quiet_banner():
+        c = bullet_client.BulletClient(connection_mode=mode)
+    raw = RawClient(c._client)
+    c.resetSimulation()
+    c.setAdditionalSearchPath(pybullet_data.getDataPath())
+    c.setTimeStep(timestep)
+    c.setGravity(0, 0, -9.81)
+    c.setPhysicsEngineParameter(deterministicOverlappingPairs=1)
+    if mode == p.GUI:
+        distance, yaw, pitch, target = camera
+        c.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
+        c.resetDebugVisualizerCamera(distance, yaw, pitch, list(target))
+    return c, raw

@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from a2.envs.robot.base import HALF, RobotGoalEnv
+from a2.envs.robot.base import RobotGoalEnv
 from a2.envs.robot.bullet import load_urdf_text
+from a2.envs.robot.scene import HALF
 from a2.envs.robot.solver import ScriptedSolver
 from a2.envs.robot.urdf import box_link, sliding_chest_urdf
 
