@@ -1,9 +1,46 @@
-"""What ``a2 train`` prints while it trains: a line per epoch, and inside one at most a line a minute."""
+"""What ``a2 train`` prints while it trains: a first line at once, saying what trains, then a
+line per epoch, and inside one at most a line a minute."""
 
 from __future__ import annotations
 
+import argparse
 import time
 from typing import Callable
+
+from a2.cli.records import run_loop_config
+from a2.runs.folder import RunFolder
+from a2.runs.layout import number
+
+
+def first_line(args: argparse.Namespace, todo: list[RunFolder]) -> str:
+    """Said at once, before the minutes of a first epoch: what trains, in which batch, and how
+    long a solo run's epoch took where the checkout's cost table has it."""
+    from a2.config import loop_config
+
+    epochs = run_loop_config(args, todo[0].spec).epochs
+    runs = ", ".join(f"eta={number(f.spec.eta)} tau={number(f.spec.tau)} seed={f.spec.seed}" for f in todo)
+    line = (f"a2 train: {args.task} / {args.agent}, scale {args.scale}, {epochs} epochs: "
+            f"{len(todo)} run(s) in one batch ({runs})")
+    solo = solo_epoch_seconds(args.task, args.agent, args.scale)
+    if solo is not None and loop_config(args.task, args.scale).epochs == epochs:
+        line += (f"; a solo run's epoch took about {solo:.0f} s on the development machine "
+                 "(config/cost_table.csv), a batch less per run")
+    return line
+
+
+def solo_epoch_seconds(task: str, agent: str, scale: str) -> float | None:
+    """seconds_per_epoch of (task, agent, scale) in the checkout's config/cost_table.csv, if any."""
+    import csv
+
+    from a2.runs.provenance import package_root
+
+    table = package_root().parent / "config" / "cost_table.csv"
+    try:
+        with table.open() as fh:
+            rows = [r for r in csv.DictReader(fh) if (r["task"], r["agent"], r["scale"]) == (task, agent, scale)]
+        return float(rows[0]["seconds_per_epoch"]) if rows else None
+    except (OSError, KeyError, ValueError):
+        return None
 
 
 def duration(seconds: float) -> str:

@@ -1,18 +1,22 @@
-"""How ``a2 train`` stops: the session it releases and reports, and the stop signals.
+"""How ``a2 train`` stops: the session it releases and reports, the stop signals, and a
+disk that refuses a write.
 
 Ctrl-C exits 130 and SIGTERM (kill, SLURM's scancel) 143, also for a background job
 started with SIGINT ignored: the epoch in progress is lost, and rerunning the same command
 resumes from the last finished epoch. While a batch writes its checkpoints a stop waits,
-so that every run of the batch stands at the same epoch.
+so that every run of the batch stands at the same epoch. A full or read-only disk ends the
+command with a message that says what to fix (``disk_fault_message``), not a traceback.
 """
 
 from __future__ import annotations
 
+import errno
 import os
 import signal
 import threading
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Iterator
 
 
@@ -94,3 +98,20 @@ def stop_deferred(raise_after: bool = True) -> Iterator[None]:
             signal.signal(s, h)
     if caught and raise_after:
         raise Stopped(caught[0])
+
+
+DISK_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM)
+"""Write failures that the user fixes on the disk (space, quota, a folder made read-only)."""
+
+
+def disk_fault_message(err: OSError, session: Session) -> str:
+    """What failed, what to do, and that nothing finished was lost. Every result is written
+    atomically (``a2.files``), so a failed write leaves the file it replaces as it was."""
+    where = Path(err.filename).parent if err.filename else Path(".")
+    fix = ("free space on the disk that holds it (a batch writes one checkpoint per run each epoch)"
+           if err.errno in (errno.ENOSPC, errno.EDQUOT) else "make it writable again")
+    kept = ("nothing had been trained yet" if not session.saved_epoch else
+            f"every run keeps its last good checkpoint (epoch {session.saved_epoch}, or one later where "
+            "it was written in full) and its finished files")
+    return (f"a2 train: error: cannot write in {where} ({err.strerror}): {fix}, then rerun the same "
+            f"command to resume; {kept}")

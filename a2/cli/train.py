@@ -36,6 +36,11 @@ trains that run from the start. Ctrl-C exits 130 and SIGTERM (kill, SLURM's scan
 143, both also for a background job started with SIGINT ignored: the epoch in progress is
 lost, and rerunning the same command resumes from the last finished epoch.
 
+This module orchestrates a batch: build its trainer, bring its runs level, train, finish.
+Its neighbours: ``train_args`` (the flags and their checks), ``train_plan`` (what is settled
+before training: checks, the runs to train, their checkpoints), ``records`` (identity and
+run.json), ``signals`` (stops, disk faults), ``progress_lines`` (what it prints).
+
 progress.csv columns (one row per epoch, N = number of subgoals, i = 0..N-1):
     epoch            epochs completed, 1..E
     env_steps        training env steps so far (tests not counted)
@@ -61,83 +66,30 @@ progress.csv columns (one row per epoch, N = number of subgoals, i = 0..N-1):
 from __future__ import annotations
 
 import argparse
-import errno
 import json
 import os
 import signal
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
-from a2.cli.progress_lines import CycleReporter
-from a2.cli.records import identity, run_info, run_loop_config, task_options
-from a2.cli.signals import Session, Stopped, stop_deferred, stop_signals_raise
-from a2.cli.train_args import add_arguments, planned_runs, validate  # noqa: F401  (add_arguments: a2.cli)
+from a2.cli.progress_lines import CycleReporter, first_line
+from a2.cli.records import run_info, run_loop_config, task_options
+from a2.cli.signals import DISK_ERRORS, Session, Stopped, disk_fault_message, stop_deferred, stop_signals_raise
+from a2.cli.train_args import add_arguments  # noqa: F401  (a2.cli calls it through this module)
+from a2.cli.train_plan import epoch_of, lagging_runs, load_states, plan, resolve_device
 from a2.errors import UsageError
 from a2.files import write_json, write_text, write_torch
-from a2.runs.folder import BrokenCheckpoint, RunFolder, acquire_lock, utc_stamp
-from a2.runs.layout import number
+from a2.runs.folder import RunFolder
 from a2.runs.progress import rows_to_csv
 from a2.runs.provenance import code_state, peak_rss_mb
 
 
-def resolve_device(name: str) -> str:
-    import torch
-
-    if name == "cuda" and not torch.cuda.is_available():
-        raise UsageError("--device cuda asked for, but torch sees no CUDA GPU; use --device cpu or auto")
-    if name == "auto":
-        return "cuda" if torch.cuda.is_available() else "cpu"
-    return name
-
-
 def make_env(task: str, **options: Any):
+    """The raw env of one run (tests replace it here, to reach into the envs a batch builds)."""
     from a2.envs import make
 
     return make(task, **options)
-
-
-# ---------------------------------------------------------------------------- folders
-
-def prepare_folders(args: argparse.Namespace, folders: list[RunFolder]) -> None:
-    """--out and every run folder exist and are writable (created here), before any work."""
-    from a2.files import folder_problem
-
-    problem = folder_problem(Path(args.out))
-    for f in folders:
-        if problem is None and f.path != Path(args.out):
-            problem = folder_problem(f.path, "run folder")
-    if problem is not None:
-        raise UsageError(problem)
-
-
-def load_states(todo: list[RunFolder], restart: bool) -> list[dict[str, Any] | None]:
-    """Every run's checkpoint, all read before any training; broken ones refused or (--restart) moved."""
-    states, broken = [], []
-    stamp = utc_stamp()
-    for f in todo:
-        try:
-            states.append(f.load_checkpoint())
-        except BrokenCheckpoint as err:
-            if not restart:
-                broken.append(str(err))
-                states.append(None)
-                continue
-            moved = f.move_aside(stamp)
-            print(f"a2 train: {err}; moved aside as {', '.join(m.name for m in moved)}; "
-                  f"{f.path} starts again from epoch 0", flush=True)
-            states.append(None)
-    if broken:
-        raise UsageError("; ".join(broken) + ". Rerun the same command with --restart to move the broken "
-                         "checkpoint.pt and progress.partial.csv aside (checkpoint.broken-<UTC time>.pt) "
-                         "and train those runs again from the start (finished runs are not touched)")
-    return states
-
-
-def epoch_of(state: dict[str, Any] | None) -> int:
-    """The epoch a run's checkpoint stands at (0 without one)."""
-    return 0 if state is None else int(state["epoch"])
 
 
 # ---------------------------------------------------------------------------- run
@@ -162,40 +114,6 @@ def run(args: argparse.Namespace) -> int:
         return 128 + signum
     finally:
         session.release()
-
-
-DISK_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM)
-"""Write failures that the user fixes on the disk (space, quota, a folder made read-only)."""
-
-
-def disk_fault_message(err: OSError, session: Session) -> str:
-    """What failed, what to do, and that nothing finished was lost. Every result is written
-    atomically (``a2.files``), so a failed write leaves the file it replaces as it was."""
-    where = Path(err.filename).parent if err.filename else Path(".")
-    fix = ("free space on the disk that holds it (a batch writes one checkpoint per run each epoch)"
-           if err.errno in (errno.ENOSPC, errno.EDQUOT) else "make it writable again")
-    kept = ("nothing had been trained yet" if not session.saved_epoch else
-            f"every run keeps its last good checkpoint (epoch {session.saved_epoch}, or one later where "
-            "it was written in full) and its finished files")
-    return (f"a2 train: error: cannot write in {where} ({err.strerror}): {fix}, then rerun the same "
-            f"command to resume; {kept}")
-
-
-def plan(args: argparse.Namespace, session: Session) -> list[RunFolder]:
-    """Every check that needs no training: flags, folders, locks; the runs still to train."""
-    validate(args)
-    resolve_device(args.device)  # a refused device leaves no folder behind
-    folders = [RunFolder(spec, path, identity(args, spec)) for spec, path in planned_runs(args)]
-    for f in folders:
-        f.check_identity()
-    prepare_folders(args, [f for f in folders if not f.finished()])
-    for f in folders:
-        if not f.finished():
-            session.locks.append(acquire_lock(f.path))
-    for f in folders:  # checked after locking: another process may have just finished it
-        if f.finished():
-            print(f"a2 train: {f.path} is already finished ({f.progress.name} exists); nothing to do")
-    return [f for f in folders if not f.finished()]
 
 
 def _run(args: argparse.Namespace, session: Session) -> int:
@@ -226,37 +144,6 @@ def _run(args: argparse.Namespace, session: Session) -> int:
     return 0
 
 
-def first_line(args: argparse.Namespace, todo: list[RunFolder]) -> str:
-    """Said at once, before the minutes of a first epoch: what trains, in which batch, and how
-    long a solo run's epoch took where the checkout's cost table has it."""
-    from a2.config import loop_config
-
-    epochs = run_loop_config(args, todo[0].spec).epochs
-    runs = ", ".join(f"eta={number(f.spec.eta)} tau={number(f.spec.tau)} seed={f.spec.seed}" for f in todo)
-    line = (f"a2 train: {args.task} / {args.agent}, scale {args.scale}, {epochs} epochs: "
-            f"{len(todo)} run(s) in one batch ({runs})")
-    solo = solo_epoch_seconds(args.task, args.agent, args.scale)
-    if solo is not None and loop_config(args.task, args.scale).epochs == epochs:
-        line += (f"; a solo run's epoch took about {solo:.0f} s on the development machine "
-                 "(config/cost_table.csv), a batch less per run")
-    return line
-
-
-def solo_epoch_seconds(task: str, agent: str, scale: str) -> float | None:
-    """seconds_per_epoch of (task, agent, scale) in the checkout's config/cost_table.csv, if any."""
-    import csv
-
-    from a2.runs.provenance import package_root
-
-    table = package_root().parent / "config" / "cost_table.csv"
-    try:
-        with table.open() as fh:
-            rows = [r for r in csv.DictReader(fh) if (r["task"], r["agent"], r["scale"]) == (task, agent, scale)]
-        return float(rows[0]["seconds_per_epoch"]) if rows else None
-    except (OSError, KeyError, ValueError):
-        return None
-
-
 def start_folders(args, trainer, todo: list[RunFolder], loop_cfg, device: str, done: int,
                   session: Session) -> None:
     """Describe each run in run.partial.json and write its rows so far, before training on."""
@@ -276,10 +163,8 @@ def catch_up(args, todo: list[RunFolder], states: list[dict[str, Any] | None], d
     were trained apart. The runs furthest behind then train first, as a batch of their own,
     up to the next epoch some run stands at, until all are level. This is exact: a run's
     rows do not depend on the batch it is trained in (wall_s aside)."""
-    while len({epoch_of(s) for s in states}) > 1:
-        low = min(epoch_of(s) for s in states)
-        target = min(epoch_of(s) for s in states if epoch_of(s) > low)
-        behind = [i for i, s in enumerate(states) if epoch_of(s) == low]
+    while (lagging := lagging_runs(states)) is not None:
+        low, target, behind = lagging
         group = [todo[i] for i in behind]
         print(f"a2 train: {len(group)} of the {len(todo)} run(s) stand at epoch {low}, the others "
               f"further on; training those to epoch {target} first", flush=True)
