@@ -51,7 +51,10 @@ def write_png(path: Path, image: np.ndarray) -> None:
         img = np.clip(img, 0, 255).astype(np.uint8)
     if img.ndim != 3 or img.shape[2] not in (3, 4) or img.shape[0] < 1 or img.shape[1] < 1:
         raise ValueError(f"expected an H x W x 3 or H x W x 4 image, got shape {img.shape}")
-    Image.fromarray(img, "RGB" if img.shape[2] == 3 else "RGBA").save(path, format="PNG")
+    from a2.files import atomic_write
+
+    picture = Image.fromarray(img, "RGB" if img.shape[2] == 3 else "RGBA")
+    atomic_write(path, lambda fh: picture.save(fh, format="PNG"), mode="wb")  # never half a PNG
 
 
 def strip(frames: list[np.ndarray], gap: int = STRIP_GAP) -> np.ndarray:

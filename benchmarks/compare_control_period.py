@@ -2,11 +2,12 @@
 robot step, README "Differences from the original release").
 
 Give two run roots trained with the same flags except ``--substeps`` (e.g. 20, ours, and
-100, the 2021 release's), each holding ``eta<E>-tau<T>/seed<N>/progress.csv``. For every
-run found in both, per epoch: the final-goal test rate and each guided rate by both
-success rules (ours / the release's), and the wall time of that epoch (``wall_s`` is
-cumulative in progress.csv). Whether learning
-"differs qualitatively" stays a judgement; this prints the numbers it rests on.
+100, the 2021 release's), each holding ``eta<E>-tau<T>/seed<N>/`` run folders (``a2 train
+--run``). For every run in both (their identities must agree but for the task options),
+per epoch: the final-goal test rate and each guided rate by both success rules (ours /
+the release's), and the wall time of that epoch (``wall_s`` is cumulative, and in a batch
+it is the batch's time, so each side's batch size is printed). Whether learning "differs
+qualitatively" stays a judgement; this prints the numbers it rests on.
 
     .venv/bin/python benchmarks/compare_control_period.py /work/meas/cp20 /work/meas/cp100
 """
@@ -18,30 +19,37 @@ import csv
 from pathlib import Path
 
 from a2.runs.folder import read_info
+from a2.runs.layout import PROGRESS, PROGRESS_PARTIAL
 
 
 def runs_in(root: Path) -> dict[str, Path]:
-    """``eta<E>-tau<T>/seed<N>`` -> its progress file (finished, or still training)."""
+    """``eta<E>-tau<T>/seed<N>`` -> its run folder (finished, or still training)."""
     found = {}
-    for pattern in ("*/seed*/progress.csv", "*/seed*/progress.partial.csv"):
-        for path in sorted(root.glob(pattern)):
-            found.setdefault(str(path.parent.relative_to(root)), path)
+    for name in (PROGRESS, PROGRESS_PARTIAL):
+        for path in sorted(root.glob(f"*/seed*/{name}")):
+            found.setdefault(str(path.parent.relative_to(root)), path.parent)
     return found
 
 
-def substeps_of(run_dir: Path) -> int | str:
+def progress_of(run_dir: Path) -> tuple[list[str], list[dict[str, str]]]:
+    """Header and rows of the run's progress file (the finished one if there is one)."""
+    path = run_dir / PROGRESS if (run_dir / PROGRESS).exists() else run_dir / PROGRESS_PARTIAL
+    with path.open() as fh:
+        reader = csv.DictReader(fh)
+        return list(reader.fieldnames or []), list(reader)
+
+
+def described(run_dir: Path) -> tuple[dict, str]:
+    """The run's identity without its task options, and how it was trained (substeps, batch)."""
     info, _ = read_info(run_dir)
-    return (info or {}).get("env", {}).get("n_substeps", "?")
+    info = info or {}
+    ident = {k: v for k, v in info.get("identity", {}).items() if k != "task_options"}
+    how = f"substeps {info.get('env', {}).get('n_substeps', '?')}, batch of {info.get('batch', {}).get('size', '?')}"
+    return ident, how
 
 
-def rate_columns(header: list[str]) -> list[str]:
-    return ["test_success"] + sorted(c for c in header if c.startswith("demo_success_"))
-
-
-def cell(row: dict[str, str], col: str) -> str:
-    ours, release = row.get(col, ""), row.get("release_" + col, "")
-    fmt = lambda v: f"{float(v):.3f}" if v else "-"  # noqa: E731
-    return f"{fmt(ours)}/{fmt(release)}"
+def rate(value: str) -> str:
+    return f"{float(value):.3f}" if value else "-"
 
 
 def epoch_wall(rows: list[dict[str, str]], e: int) -> float | None:
@@ -51,20 +59,24 @@ def epoch_wall(rows: list[dict[str, str]], e: int) -> float | None:
     return float(rows[e]["wall_s"]) - (float(rows[e - 1]["wall_s"]) if e else 0.0)
 
 
+def side(rows: list[dict[str, str]], e: int, cols: list[str]) -> str:
+    """One epoch of one root: each rate as ours/release's, then the epoch's wall time."""
+    row = rows[e] if e < len(rows) else {}
+    wall = epoch_wall(rows, e)
+    cells = [f"{rate(row.get(c, ''))}/{rate(row.get('release_' + c, ''))}" for c in cols]
+    return " ".join(cells) + (f" {wall:.0f}s" if wall is not None else " -")
+
+
 def table(key: str, a: Path, b: Path) -> list[str]:
     """One run's epochs at both periods."""
-    rows = [list(csv.DictReader(p.open())) for p in (a, b)]
-    cols = rate_columns(list(rows[0][0]) if rows[0] else [])
-    na, nb = substeps_of(a.parent), substeps_of(b.parent)
-    lines = [f"{key}: substeps {na} | {nb}   (each rate: ours/release's)",
-             "  epoch | " + " | ".join(cols) + " | wall_s"]
-    for e in range(max(len(rows[0]), len(rows[1]))):
-        parts = []
-        for r in rows:
-            row = r[e] if e < len(r) else {}
-            wall = epoch_wall(r, e)
-            parts.append(" ".join(cell(row, c) for c in cols) + (f" {wall:.0f}s" if wall is not None else " -"))
-        lines.append(f"  {e + 1:>5} | " + "  ||  ".join(parts))
+    (head_a, rows_a), (head_b, rows_b) = progress_of(a), progress_of(b)
+    demos = sorted({c for c in head_a + head_b if c.startswith("demo_success_")})
+    cols = ["test_success", *demos]
+    block = " ".join(cols) + " wall_s"
+    lines = [f"{key}: {described(a)[1]} | {described(b)[1]}   (each rate: ours/release's)",
+             f"  epoch | {block}  ||  {block}"]
+    for e in range(max(len(rows_a), len(rows_b))):
+        lines.append(f"  {e + 1:>5} | {side(rows_a, e, cols)}  ||  {side(rows_b, e, cols)}")
     return lines
 
 
@@ -78,7 +90,12 @@ def main(argv: list[str] | None = None) -> int:
     if not common:
         raise SystemExit(f"no run is in both {args.root_a} and {args.root_b} (eta<E>-tau<T>/seed<N>)")
     for key in common:
+        if described(a[key])[0] != described(b[key])[0]:
+            raise SystemExit(f"{key}: the two runs differ in more than the task options "
+                             "(compare run.json's identity); train both with the same flags but --substeps")
         print("\n".join(table(key, a[key], b[key])))
+    for key in sorted(set(a) ^ set(b)):
+        print(f"{key}: only in {args.root_a if key in a else args.root_b}, not compared")
     return 0
 
 

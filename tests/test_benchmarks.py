@@ -195,18 +195,30 @@ def test_compare_success_rules_applies_the_decision_rule(tmp_path):
 
 
 def test_compare_control_period_sets_each_runs_epochs_side_by_side(tmp_path):
-    def run_folder(root, substeps, rows):
-        d = tmp_path / root / "eta0.75-taunone" / "seed11"
+    def run_folder(root, substeps, rows, key="eta0.75-taunone/seed11", seed=11):
+        d = tmp_path / root / key
         d.mkdir(parents=True)
-        (d / "run.json").write_text(json.dumps({"task": "chestpush", "env": {"n_substeps": substeps}}))
+        (d / "run.json").write_text(json.dumps({
+            "identity": {"task": "chestpush", "seed": seed, **({"task_options": {"n_substeps": 100}}
+                                                             if substeps == 100 else {})},
+            "env": {"n_substeps": substeps}, "batch": {"size": 2}}))
         (d / "progress.csv").write_text(
             "epoch,wall_s,test_success,demo_success_0,release_test_success,release_demo_success_0\n"
             + "".join(f"{e + 1},{w},{t},{g},{t},{r}\n" for e, (w, t, g, r) in enumerate(rows)))
 
     run_folder("p20", 20, [(100, 0.0, 0.1, 0.2), (250, 0.1, 0.5, 0.9)])
     run_folder("p100", 100, [(300, 0.0, 0.0, 0.0)])
+    run_folder("p100", 100, [(300, 0.0, 0.0, 0.0)], key="eta0-taunone/seed11")
     text = run("compare_control_period.py", str(tmp_path / "p20"), str(tmp_path / "p100"))
     lines = text.splitlines()
-    assert lines[0] == "eta0.75-taunone/seed11: substeps 20 | 100   (each rate: ours/release's)"
+    assert lines[0] == ("eta0.75-taunone/seed11: substeps 20, batch of 2 | substeps 100, batch of 2   "
+                        "(each rate: ours/release's)")
+    assert lines[1] == "  epoch | test_success demo_success_0 wall_s  ||  test_success demo_success_0 wall_s"
     assert lines[2] == "      1 | 0.000/0.000 0.100/0.200 100s  ||  0.000/0.000 0.000/0.000 300s"
     assert lines[3] == "      2 | 0.100/0.100 0.500/0.900 150s  ||  -/- -/- -"
+    assert lines[4] == f"eta0-taunone/seed11: only in {tmp_path / 'p100'}, not compared"
+
+    run_folder("q100", 100, [(300, 0.0, 0.0, 0.0)], seed=22, key="eta0.75-taunone/seed11")
+    proc = subprocess.run([sys.executable, str(BENCH / "compare_control_period.py"), str(tmp_path / "p20"),
+                           str(tmp_path / "q100")], capture_output=True, text=True)
+    assert proc.returncode == 1 and "differ in more than the task options" in proc.stderr

@@ -39,8 +39,10 @@ def test_png_keeps_alpha_and_scales_float_images(tmp_path):
     rgba = np.random.default_rng(1).integers(0, 256, (3, 4, 4), dtype=np.uint8)
     write_png(tmp_path / "rgba.png", rgba)
     np.testing.assert_array_equal(read_png(tmp_path / "rgba.png"), rgba)
-    write_png(tmp_path / "f.png", np.full((2, 2, 3), 1.0))
-    assert (read_png(tmp_path / "f.png") == 255).all()
+    write_png(tmp_path / "f.png", np.array([[[0.0, 0.5, 1.0]]]))   # floats in [0, 1] are scaled
+    np.testing.assert_array_equal(read_png(tmp_path / "f.png"), [[[0, 127, 255]]])
+    write_png(tmp_path / "g.png", np.array([[[-3.0, 2.0, 300.0]]]))  # other values are clipped
+    np.testing.assert_array_equal(read_png(tmp_path / "g.png"), [[[0, 2, 255]]])
 
 
 def test_strip_puts_frames_side_by_side():

@@ -10,6 +10,8 @@ import argparse
 import importlib
 import sys
 
+from a2.errors import UsageError
+
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "train": ("a2.cli.train", "train one agent on one task and write progress.csv"),
     "render": ("a2.render", "write PNG snapshots of a solved episode of a task"),
@@ -38,6 +40,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser(command if command in SUBCOMMANDS else None).parse_args(argv)
         return int(importlib.import_module(args._module).run(args) or 0)
+    except UsageError as err:  # raised outside a subcommand's own handling (e.g. A2_TASK_MODULES)
+        print(f"{'a2 ' + command if command else 'a2'}: error: {err}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         # a subcommand that cares (a2 train) says more itself; the rest only needs no traceback
         print(f"{'a2 ' + command if command else 'a2'}: interrupted (Ctrl-C)", file=sys.stderr)

@@ -51,11 +51,11 @@ TASKS: dict[str, TaskSpec] = {
     spec.name: spec
     for spec in [
         TaskSpec("griddoorkey15", "a2/GridDoorKey-15x15-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
-                 {"size": 15}, "a2.envs.griddoorkey:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
+                 {"size": 15}, "a2.envs.griddoorkey_solver:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
         TaskSpec("griddoorkey25", "a2/GridDoorKey-25x25-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
-                 {"size": 25}, "a2.envs.griddoorkey:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
+                 {"size": 25}, "a2.envs.griddoorkey_solver:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
         TaskSpec("griddoorkey35", "a2/GridDoorKey-35x35-v0", "a2.envs.griddoorkey:GridDoorKeyEnv",
-                 {"size": 35}, "a2.envs.griddoorkey:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
+                 {"size": 35}, "a2.envs.griddoorkey_solver:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
         TaskSpec("chestpush", "a2/ChestPush-v0", "a2.envs.robot.chest_push:ChestPushEnv",
                  {}, "a2.envs.robot.chest_push:ChestPushSolver", "robot", False,
                  ("door open", "behind block", "block in chest")),
@@ -102,17 +102,33 @@ def make_solver(task: str, env: gym.Env) -> Any:
 
 def register_task(spec: TaskSpec) -> None:
     """Add ``spec`` to ``TASKS`` and to gymnasium's registry; registering the same spec twice
-    is harmless, another spec under a name already taken is refused."""
+    is harmless, another spec under a task name or gymnasium id already taken is refused."""
     known = TASKS.get(spec.name)
     if known is not None and known != spec:
-        raise ValueError(f"task {spec.name!r} is registered already, as {known.entry_point}")
+        raise ValueError(f"task {spec.name!r} is registered already, as {known.entry_point}; "
+                         "give your task another name")
+    taken = gym.registry.get(spec.gym_id)
+    if taken is not None and (taken.entry_point, taken.kwargs) != (spec.entry_point, dict(spec.kwargs)):
+        raise ValueError(f"gymnasium id {spec.gym_id!r} is registered already, as {taken.entry_point}; "
+                         "give your task another gym_id")
     TASKS[spec.name] = spec
-    if spec.gym_id not in gym.registry:
+    if taken is None:
         gym.register(id=spec.gym_id, entry_point=spec.entry_point, kwargs=dict(spec.kwargs))
+
+
+def _import_task_modules(names: str) -> None:
+    """Import the comma-separated modules of ``A2_TASK_MODULES`` (each registers its tasks)."""
+    from a2.errors import UsageError
+
+    for module in filter(None, (m.strip() for m in names.split(","))):
+        try:
+            importlib.import_module(module)
+        except Exception as err:  # any failure: one line naming the variable, not a traceback
+            raise UsageError(f"A2_TASK_MODULES names {module!r}, which cannot be imported "
+                             f"({type(err).__name__}: {err}); correct the name or unset A2_TASK_MODULES") from None
 
 
 for _spec in list(TASKS.values()):
     register_task(_spec)
 
-for _module in filter(None, (m.strip() for m in os.environ.get("A2_TASK_MODULES", "").split(","))):
-    importlib.import_module(_module)
+_import_task_modules(os.environ.get("A2_TASK_MODULES", ""))

@@ -45,7 +45,7 @@ from minigrid.core.world_object import Door, Goal, Key
 from minigrid.minigrid_env import MiniGridEnv
 
 from a2.envs.goal_env import GoalEnvMixin
-from a2.envs.griddoorkey_layout import FORWARD, LEFT, RIGHT, STEP, Layout, check_layout, draw_layout
+from a2.envs.griddoorkey_layout import FORWARD, LEFT, RIGHT, STEP, Layout, check_layout, draw_layout, wall_x
 from a2.envs.griddoorkey_solver import GridDoorKeySolver
 
 # The solver and the actions lived here before the split; they are still imported from here
@@ -102,7 +102,7 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
         assert self.distance_threshold < 1.0 / size
         self.size = size
         self.max_episode_steps = T
-        self.wall_x = size // 2
+        self.wall_x = wall_x(size)
         self._inv = 1.0 / size
         self.action_space = spaces.Discrete(3)
         high = np.ones(self.obs_dim, dtype=np.float32)

@@ -28,11 +28,16 @@ class Layout(NamedTuple):
     goal_pos: tuple[int, int]
 
 
+def wall_x(size: int) -> int:
+    """Column of the wall that splits a ``size`` x ``size`` grid into its two rooms."""
+    return size // 2
+
+
 def draw_layout(rng: np.random.Generator, size: int) -> Layout:
     """A random layout: agent and key on distinct cells of the left room, the door at any row
     of the wall, the goal in the release's box of the right room (module docstring of
     ``a2.envs.griddoorkey``)."""
-    n, wx = size, size // 2
+    n, wx = size, wall_x(size)
     left_w, right_w, rows = wx - 1, n - 2 - wx, n - 2
     left_cells = left_w * rows
     # One call for all draws: door row, agent cell, key cell (distinct from the
@@ -59,7 +64,7 @@ def check_layout(size: int, layout: Layout, carrying_key: bool, door_open: bool)
     The agent and the key go in the left room (distinct cells, unless the key is carried),
     the door in the splitting wall, the goal in the right room; with the door open the agent
     may also stand in the doorway or the right room."""
-    n, wx = size, size // 2
+    n, wx = size, wall_x(size)
     agent_pos, agent_dir, key_pos, door_y, goal_pos = layout
 
     def inside(p: tuple[int, int], lo: int, hi: int) -> bool:

@@ -34,7 +34,8 @@ def _fresh_tasks(env_extra: dict) -> list[str]:
 
     env = {k: v for k, v in os.environ.items() if k != "A2_TASK_MODULES"} | env_extra
     out = subprocess.run([sys.executable, "-c", "import a2.envs; print(' '.join(a2.envs.TASKS))"],
-                         capture_output=True, text=True, env=env, timeout=120, check=True)
+                         capture_output=True, text=True, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
     return out.stdout.split()
 
 
@@ -54,6 +55,22 @@ def test_a_second_task_under_a_taken_name_is_refused_and_the_same_one_is_harmles
 
     register_task(TOY_TASKS[0])  # again: nothing changes
     assert TASKS["pointgrid"] is TOY_TASKS[0]
-    with pytest.raises(ValueError, match="registered already"):
+    with pytest.raises(ValueError, match="task 'pointgrid' is registered already.*another name"):
         register_task(replace(TOY_TASKS[0], entry_point="elsewhere:Env"))
-    assert "pointgrid" not in PAPER_TASKS
+    with pytest.raises(ValueError, match="gymnasium id 'a2/PointGrid-v0' is registered already.*another gym_id"):
+        register_task(replace(TOY_TASKS[0], name="pointgrid2", entry_point="elsewhere:Env"))
+    assert "pointgrid2" not in TASKS and "pointgrid" not in PAPER_TASKS
+
+
+def test_a_module_in_A2_TASK_MODULES_that_cannot_be_imported_is_one_line_naming_the_fix(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "A2_TASK_MODULES": "a2.envs.tyo"}
+    out = subprocess.run([sys.executable, "-m", "a2", "train", "--task", "griddoorkey15", "--agent", "dqn",
+                          "--scale", "smoke", "--out", str(tmp_path / "r")],
+                         capture_output=True, text=True, env=env, timeout=120)
+    assert out.returncode == 2 and out.stderr.count("\n") == 1, out.stderr
+    assert "A2_TASK_MODULES names 'a2.envs.tyo', which cannot be imported" in out.stderr
+    assert "correct the name or unset A2_TASK_MODULES" in out.stderr and not (tmp_path / "r").exists()

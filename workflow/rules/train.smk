@@ -14,8 +14,8 @@
 # resumes it. The rules have no inputs. Retrain a run on purpose by deleting its
 # run directory.
 
-TRAIN_GROUPS = figspec.train_groups(SPEC, [r for r in RUNS if not Path(r.progress(SCALE)).exists()],
-                                    config["batch"], config["batch_max_runs"])
+TRAIN_GROUPS = train_groups(SPEC, [r for r in RUNS if not Path(r.progress(SCALE)).exists()],
+                            config["batch"], config["batch_max_runs"])
 
 
 def _group_runtime(group):
@@ -26,7 +26,7 @@ def _group_runtime(group):
 def _group_seconds(group):
     """Estimated CPU seconds of a group: the cost table's solo runs summed, or, where the table
     has no usable row, its runtime budget (so an unknown batch is taken for a long one)."""
-    rows = [figspec.cost_row(COST_TABLE, r.task, r.agent, SCALE) or {} for r in group.runs]
+    rows = [estimates.cost_row(COST_TABLE, r.task, r.agent, SCALE) or {} for r in group.runs]
     secs = [row.get("seconds_per_run", math.nan) for row in rows]
     if any(not math.isfinite(x) for x in secs):
         return 60 * _group_runtime(group)
@@ -42,7 +42,7 @@ for _g in TRAIN_GROUPS:
             progress=[r.progress(SCALE) for r in _g.runs],
             run=[f"{r.dir(SCALE)}/run.json" for r in _g.runs],
         log:
-            f"results/{SCALE}/logs/train/{_g.stem}.log",
+            f"results/{SCALE}/logs/train/{_g.stem}.log",  # a link to <stem>.history.log (below)
         benchmark:
             f"results/{SCALE}/benchmarks/train/{_g.stem}.tsv"
         params:
@@ -50,7 +50,6 @@ for _g in TRAIN_GROUPS:
             runs=_g.run_flags(),
             task=_g.task,
             agent=_g.agent,
-            history=f"results/{SCALE}/logs/train/{_g.stem}.history.log",
         threads: config["train_threads"]
         # longest first: with few cores (-j2) the long batches (e.g. quick's GridDoorKey15)
         # must not be left to the end, where they would run alone
@@ -64,7 +63,7 @@ for _g in TRAIN_GROUPS:
         # separator. (The shell string is read when the job runs, after this loop, so
         # per-group values go through params.)
         shell:
-            "ln -sfn $(basename {params.history}) {log}; "
+            "ln -sfn $(basename {log} .log).history.log {log}; "
             "{{ echo \"=== $(date -u +%Y-%m-%dT%H:%M:%SZ) {rule}: a2 train, attempt started ===\"; "
             "OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} "
             "a2 train --task {params.task} --agent {params.agent} {params.runs} "
