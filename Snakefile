@@ -6,7 +6,7 @@
 #   snakemake --report report.html       # self-contained HTML report of what exists
 #
 # The figures are declared once, in config/figures.yaml; the run grid and every
-# target below are derived from it (workflow/scripts/figspec.py).
+# target below are derived from it (a2.experiments.spec).
 
 from snakemake.utils import min_version
 

@@ -33,8 +33,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "workflow" / "scripts"))
-import figspec  # noqa: E402  (the workflow's reading of the cost table)
+from a2.experiments.estimates import cost_row  # the workflow's reading of the cost table
 
 torch.set_num_threads(1)
 
@@ -93,7 +92,7 @@ def measure(task: str, agent: str, scale_name: str) -> tuple[int, float]:
 
 def measure_rows(pairs, scales: list[str]) -> list[dict]:
     """Measured cost-table rows; pairs whose epochs at a scale are the paper's get none there
-    (``Scale.paper_sized``): the workflow derives those from the paper row (figspec.cost_row)."""
+    (``Scale.paper_sized``): the workflow derives those from the paper row (estimates.cost_row)."""
     from a2.config import get_scale
 
     rows = []
@@ -115,12 +114,12 @@ def measure_rows(pairs, scales: list[str]) -> list[dict]:
 
 def print_summary(rows: list[dict], pairs, scales: list[str]) -> None:
     """Per scale: the figure grid's core-seconds, each pair's row read as the workflow reads it
-    (figspec.cost_row: measured, or derived from the paper row for paper-sized epochs)."""
+    (estimates.cost_row: measured, or derived from the paper row for paper-sized epochs)."""
     table = {(r["task"], r["agent"], r["scale"]): r for r in rows}
     for scale in scales:
         total, n = 0.0, 0
         for task, agent in pairs:
-            row = figspec.cost_row(table, task, agent, scale)
+            row = cost_row(table, task, agent, scale)
             if row is None:
                 if (task, agent, scale) not in table and (task, agent, "paper") not in table:
                     print(f"note: {task}/{agent} at {scale}: no row (paper-sized epochs come from the paper row; "

@@ -23,7 +23,7 @@ it there). In one process and in this order it measures:
    config/config.yaml, batched as the workflow batches them) on one 16-core machine whose 16
    processes each train a batch with the updates on the GPU. Its assumptions are printed with it.
    ``--project-from FILE`` recomputes it from an earlier run's ``--json`` file (on a machine that
-   has PyYAML and jsonschema, which figspec needs).
+   has PyYAML and jsonschema, which reading the figure declaration needs).
 
 The CPU work of a run besides its updates (env steps, acting, HER storage, replay sampling,
 tests) cannot be measured on a GPU machine without pybullet, and it cannot be read off the cost
@@ -455,17 +455,19 @@ class Batch:
 def paper_batches(grouping: str, max_runs: int, work: dict[tuple[str, str], float],
                   work_path: Path) -> tuple[list[Batch], int]:
     """The paper's runs, grouped into batches the workflow's way, and their number. Needs PyYAML
-    and jsonschema (figspec reads and checks figures.yaml)."""
-    sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
-    import figspec
+    and jsonschema (a2.experiments.spec reads and checks figures.yaml)."""
     import yaml
 
-    spec = figspec.load(ROOT / "config" / "figures.yaml")
+    from a2.experiments.batches import train_groups
+    from a2.experiments.estimates import cost_row, read_cost_table
+    from a2.experiments.spec import load
+
+    spec = load(ROOT / "config" / "figures.yaml")
     runs = spec.runs(yaml.safe_load((ROOT / "config" / "config.yaml").read_text())["seeds"])
-    table = figspec.read_cost_table(ROOT / "config" / "cost_table.csv")
+    table = read_cost_table(ROOT / "config" / "cost_table.csv")
     out = []
-    for g in figspec.train_groups(spec, runs, grouping, max_runs):
-        row = figspec.cost_row(table, g.task, g.agent, "paper")
+    for g in train_groups(spec, runs, grouping, max_runs):
+        row = cost_row(table, g.task, g.agent, "paper")
         if row is None or (g.task, g.agent) not in work:
             raise ValueError(f"{g.task}/{g.agent}: no paper row in config/cost_table.csv or no row in "
                              f"{work_path} (bench_cost.py --scales paper; bench_gpu.py --cpu-work)")
@@ -544,13 +546,12 @@ def work_factor_from_epoch(epoch: dict | None, dev: dict[str, dict[int, float]],
 def implied_updates(work: dict[tuple[str, str], float]) -> dict[str, float]:
     """'task/agent' -> milliseconds per 1-run CPU update that the cost table implies once the measured
     CPU work is taken off its epoch: a check that the two files agree with the updates timed here."""
-    sys.path.insert(0, str(ROOT / "workflow" / "scripts"))
-    import figspec
+    from a2.experiments.estimates import cost_row, read_cost_table  # needs no workflow extra
 
-    table = figspec.read_cost_table(ROOT / "config" / "cost_table.csv")
+    table = read_cost_table(ROOT / "config" / "cost_table.csv")
     out = {}
     for (task, agent), other in work.items():
-        row = figspec.cost_row(table, task, agent, "paper")
+        row = cost_row(table, task, agent, "paper")
         if row is not None:
             lc = loop_config(task, "paper")
             out[f"{task}/{agent}"] = 1e3 * (row["seconds_per_epoch"] - other) / (
@@ -763,11 +764,11 @@ def measure(a: argparse.Namespace, device: torch.device) -> dict[str, Any]:
 
 
 def safe_projection(measured: dict[str, Any], slots: int, work_path: Path) -> tuple[dict | None, str]:
-    """The projection, or None and why (figspec needs PyYAML and jsonschema, maybe absent on a GPU box)."""
+    """The projection, or None and why (the figure declaration needs PyYAML and jsonschema, maybe absent on a GPU box)."""
     try:
         return projection(measured, slots, work_path), ""
     except ImportError as e:
-        return None, (f"{e}: figspec needs PyYAML and jsonschema; copy the --json file back and run "
+        return None, (f"{e}: reading config/figures.yaml needs PyYAML and jsonschema; copy the --json file back and run "
                       "bench_gpu.py --project-from FILE where they are installed")
     except (ValueError, KeyError) as e:
         return None, f"{type(e).__name__}: {e}"

@@ -20,26 +20,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import yaml
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+from a2.experiments import claims, claims_spec, stats
+from a2.experiments import tidy as aggregate
+from a2.experiments.spec import load
 
-import aggregate  # noqa: E402
-import claims  # noqa: E402
-import claimspec  # noqa: E402
-import figspec  # noqa: E402
-import stats  # noqa: E402
+REPO = Path(__file__).resolve().parents[1]
 
 
 def first_supported_epoch(spec, tidy: pd.DataFrame, panel_id: str, cfg: dict, max_epochs: int) -> int | None:
     """Smallest k for which C1 and C2 both support on panel_id when curves stop at epoch k."""
-    wanted = [c for c in claimspec.load(spec)[0] if c.id in ("C1", "C2")]
+    wanted = [c for c in claims_spec.load(spec)[0] if c.id in ("C1", "C2")]
     rules = claims.Rules(float(cfg["min_effect"]), float(cfg["equivalence_margin"]))
     for k in range(1, max_epochs + 1):
         cut = tidy[tidy["epoch"] <= k]
@@ -70,7 +66,7 @@ def main() -> None:
     ap.add_argument("--budget-min", type=float, default=60.0, help="wall-clock budget of the quick DAG")
     ap.add_argument("--cores", type=int, default=2, help="cores (Snakemake jobs of one thread) it may use")
     a = ap.parse_args()
-    spec = figspec.load(a.root / "config" / "figures.yaml")
+    spec = load(a.root / "config" / "figures.yaml")
     cfg = yaml.safe_load((a.root / "config" / "config.yaml").read_text())
     seeds = [int(s) for s in cfg["seeds"]]
     grid = [p for p in spec.panels if p.kind == "grid"]

@@ -1,14 +1,14 @@
 # The paper's claims and how each one is checked: the one declaration of the claims report.
 #
-# Read by workflow/scripts/claimspec.py, which expands every check over the panels of
-# config/figures.yaml; evaluated by workflow/scripts/claims.py with the small-sample rules of
+# Read by a2/experiments/claims_spec.py, which expands every check over the panels of
+# config/figures.yaml; evaluated by a2/experiments/claims.py with the small-sample rules of
 # docs/method.md section 10 (thresholds in config/config.yaml: min_effect, equivalence_margin).
 #
 # A check compares variants of a panel on one per-seed metric:
 #   auc    normalised area under the test-success curve (speed and level together)
 #   final  mean test success over the last final_epochs epochs
 #   spread mean distance of a seed's curve from the other seeds' mean curve over the panel's
-#          learning epochs (stats.py, learning_spread)
+#          learning epochs (a2/experiments/stats.py, learning_spread)
 # statistic = mean metric of the `plus` variants minus that of the `minus` variants, per seed
 # where the variants share their seeds (paired), else from the groups' means (unpaired).
 #   test: greater   the claim says plus is above minus (directional)
@@ -143,7 +143,7 @@ claims:
 
 # The field's aggregate view (Agarwal et al., 2021, "Deep RL at the edge of the statistical
 # precipice"): interquartile mean and probability of improvement with stratified bootstrap
-# intervals, per panel and over every panel that has runs (workflow/scripts/overview.py).
+# intervals, per panel and over every panel that has runs (a2/experiments/aggregate_view.py).
 aggregate:
   panels: {study: general}
   variants: [vanilla, AD, ADAE]

@@ -1,6 +1,6 @@
 # The one declaration of the regenerated figures (the paper's Figs. 3 and 4; docs/method.md).
 #
-# Everything else is derived from this file by workflow/scripts/figspec.py:
+# Everything else is derived from this file by a2/experiments/spec.py:
 # the training-run grid (task x agent x variant x seed, deduplicated across
 # panels), the per-panel and per-figure targets, the legend labels and colours,
 # and the comparisons tested by the claims report.

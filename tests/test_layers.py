@@ -1,5 +1,6 @@
 """The layer rule of docs/architecture.md: every import of every module of a2/ (those inside
-functions too) goes to its own layer or to one its layer may use."""
+functions too) goes to its own layer or to one its layer may use; the experiments layer uses
+only the parts of core and envs its row names (``a2.config``, the registry ``a2.envs``)."""
 
 import ast
 from pathlib import Path
@@ -12,10 +13,14 @@ LAYERS = {
              "a2.episode", "a2.loop"),
     "envs": ("a2.envs",),
     "runs": ("a2.runs",),
+    "experiments": ("a2.experiments",),
     "commands": ("a2.cli", "a2.render", "a2.__main__"),
 }
 MAY_USE = {"base": set(), "core": {"base"}, "envs": {"base"}, "runs": {"base"},
-           "commands": set(LAYERS) - {"commands"}}
+           "experiments": {"base", "core", "envs", "runs"},
+           "commands": set(LAYERS) - {"commands", "experiments"}}
+ONLY = {"experiments": {"core": {"a2.config"}, "envs": {"a2.envs"}}}
+"""Where a layer may use a layer only in part: the modules it may import there, exactly."""
 
 
 def layer_of(module: str) -> str | None:
@@ -53,6 +58,9 @@ def test_imports_run_one_way_between_layers():
             theirs = layer_of(dep)
             if mine is not None and theirs is not None and theirs != mine and theirs not in MAY_USE[mine]:
                 bad.append(f"{module} ({mine}) imports {dep} ({theirs})")
+            elif dep not in ONLY.get(mine, {}).get(theirs, {dep}):
+                bad.append(f"{module} ({mine}) imports {dep}: of {theirs} it may use only "
+                           f"{', '.join(sorted(ONLY[mine][theirs]))}")
     assert bad == []
 
 
@@ -61,3 +69,13 @@ def test_the_rule_sees_an_upward_import(tmp_path):
     bad = tmp_path / "m.py"
     bad.write_text("def f():\n    from a2.cli.train import identity\n")
     assert a2_imports(bad) == {"a2.cli.train"} and "commands" not in MAY_USE[layer_of("a2.loop")]
+
+
+def test_the_rule_sees_experiments_reach_past_the_registry(tmp_path):
+    """The experiments layer reads tasks through the registry, never an env module, and nothing
+    below it (commands included) imports it."""
+    bad = tmp_path / "m.py"
+    bad.write_text("from a2.envs.griddoorkey import GridDoorKeyEnv\nfrom a2.envs import TASKS\n")
+    allowed = ONLY["experiments"][layer_of("a2.envs.griddoorkey")]
+    assert [m for m in sorted(a2_imports(bad)) if m not in allowed] == ["a2.envs.griddoorkey"]
+    assert all("experiments" not in MAY_USE[layer] for layer in LAYERS if layer != "experiments")

@@ -20,17 +20,39 @@ def test_every_declared_dependency_is_pinned_in_the_lock():
     assert set(project["optional-dependencies"]) == {"workflow", "test"}
 
 
-def test_the_library_needs_no_workflow_package():
-    """a2 itself (training, status, render, ceilings) imports none of the workflow's extras."""
+def _top_level_imports(paths) -> set[str]:
+    """The top-level names of every absolute import in ``paths`` (those inside functions too)."""
     import ast
 
-    extras = {_name(r).replace("-", "_") for r in tomllib.loads((REPO / "pyproject.toml").read_text())[
-        "project"]["optional-dependencies"]["workflow"]} | {"yaml", "snakemake"}
     used = set()
-    for path in (REPO / "a2").rglob("*.py"):
+    for path in paths:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 used.update(a.name.split(".")[0] for a in node.names)
             elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
                 used.add(node.module.split(".")[0])
-    assert sorted(used & extras) == []
+    return used
+
+
+def _workflow_extra() -> set[str]:
+    """Import names of the workflow extra (PyYAML imports as yaml)."""
+    extra = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["optional-dependencies"]["workflow"]
+    return {_name(r).replace("-", "_") for r in extra} | {"yaml", "snakemake"}
+
+
+def test_the_library_needs_no_workflow_package():
+    """a2 itself (training, status, render, ceilings) imports none of the workflow's extras;
+    only a2.experiments, the workflow's layer (docs/architecture.md), does."""
+    library = [p for p in (REPO / "a2").rglob("*.py") if "experiments" not in p.relative_to(REPO / "a2").parts]
+    assert sorted(_top_level_imports(library) & _workflow_extra()) == []
+
+
+def test_the_experiments_layer_needs_only_declared_packages():
+    """What a2.experiments imports beyond the standard library is a dependency of the package or
+    of its workflow extra, so `pip install -e ".[workflow]"` is all it takes."""
+    import sys
+
+    project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
+    declared = {_name(r).replace("-", "_") for r in project["dependencies"]} | _workflow_extra() | {"a2"}
+    used = _top_level_imports((REPO / "a2" / "experiments").rglob("*.py")) - set(sys.stdlib_module_names)
+    assert sorted(used - declared) == []

@@ -1,22 +1,18 @@
-"""Helpers for the workflow tests: a throw-away copy of the workflow and synthetic runs."""
+"""Helpers for the workflow tests: a throw-away copy of the workflow, Snakemake runs in it, a fake a2."""
 
 from __future__ import annotations
 
-import json
-import math
 import os
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(REPO / "workflow" / "scripts"))
+from a2.experiments.spec import FigureSpec, load
 
-import figspec  # noqa: E402
+REPO = Path(__file__).resolve().parents[2]
 
 WORKFLOW_PARTS = ["Snakefile", "workflow", "config", "profiles", "paper"]
 
@@ -68,52 +64,9 @@ def job_counts(output: str) -> dict[str, int]:
     return counts
 
 
-def synthetic_curve(variant: figspec.Variant, seed: int, epochs: int, task: str) -> np.ndarray:
-    """Success curves with a clear ordering: demonstrations help, eta = 1 hurts a little."""
-    rng = np.random.default_rng(seed * 1000 + int(variant.eta * 100) + int((variant.tau or 0) * 10))
-    hard = {"chestpush": 1.0, "chestpickandplace": 1.5, "blockstack": 2.0}.get(task, 0.7)
-    speed = {0.0: 0.15, 0.25: 0.4, 0.5: 0.8, 0.75: 0.8, 1.0: 0.45}[variant.eta] / hard
-    top = 0.3 if variant.eta == 0 else 0.9
-    t = np.arange(1, epochs + 1)
-    noise = 0.02 if variant.tau is not None else 0.08
-    y = top * (1 - np.exp(-speed * t)) + rng.normal(0, noise, epochs)
-    return np.clip(y, 0, 1)
-
-
-def write_run(root: Path, scale: str, run: figspec.Run, variant: figspec.Variant, epochs: int) -> None:
-    d = root / run.dir(scale)
-    d.mkdir(parents=True, exist_ok=True)
-    y = synthetic_curve(variant, run.seed, epochs, run.task)
-    lines = ["epoch,env_steps,grad_steps,wall_s,test_success,demo_success_0,ae_rate_0"]
-    for e in range(1, epochs + 1):
-        lines.append(f"{e},{e * 800},{e * 640},{e * 1.5:.2f},{y[e - 1]:.4f},0.5,0.5")
-    (d / "progress.csv").write_text("\n".join(lines) + "\n")
-    (d / "run.json").write_text(json.dumps({"task": run.task, "agent": run.agent, "seed": run.seed}))
-
-
-def write_synthetic(root: Path, scale: str, seeds, epochs: int = 12, skip=(), ceilings: bool = True) -> list:
-    """Synthetic outputs for every run of the declared grid (except those in ``skip``)."""
-    spec = figspec.load(root / "config" / "figures.yaml")
-    variants = {v.key: v for v in spec.variants.values()}
-    written = []
-    for run in spec.runs(seeds):
-        if run in skip:
-            continue
-        v = variants[f"eta{run.eta}-tau{run.tau}"]
-        write_run(root, scale, run, v, epochs)
-        written.append(run)
-    if ceilings:
-        for task in spec.tasks:
-            p = root / f"results/{scale}/ceiling/{task}.json"
-            p.parent.mkdir(parents=True, exist_ok=True)
-            p.write_text(json.dumps({"task": task, "episodes": 10, "seed": 0, "solver_success": 0.95,
-                                     "random_success": 0.0, "max_episode_steps": 50}))
-    return written
-
-
 @pytest.fixture
-def spec() -> figspec.FigureSpec:
-    return figspec.load(REPO / "config" / "figures.yaml")
+def spec() -> FigureSpec:
+    return load(REPO / "config" / "figures.yaml")
 
 
 @pytest.fixture
@@ -121,7 +74,7 @@ def workdir(tmp_path) -> Path:
     return copy_workflow(tmp_path / "wf")
 
 
-__all__ = ["REPO", "copy_workflow", "snakemake", "job_counts", "write_synthetic", "math"]
+__all__ = ["REPO", "copy_workflow", "snakemake", "job_counts"]
 
 
 FAKE_A2 = '''#!{python}

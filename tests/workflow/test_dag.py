@@ -7,30 +7,10 @@ import pytest
 
 from conftest import job_counts, snakemake
 
-import figspec
+from a2.experiments.grid import Run
+from a2.experiments.spec import load
 
 NO_PROFILE = ("--workflow-profile", "none")
-
-
-def test_grid_is_derived_from_the_declaration(spec):
-    seeds = [11, 22, 33, 44, 55]
-    fig3 = spec.runs(seeds, spec.panels_of("fig3"))
-    fig4 = spec.runs(seeds, spec.panels_of("fig4"))
-    both = spec.runs(seeds)
-    assert len(spec.panels_of("fig3")) == 6 and len(spec.panels_of("fig4")) == 9
-    assert len(fig3) == 3 * (5 + 6) * 5       # eta and tau ablations on three pairs
-    assert len(fig4) == 9 * 3 * 5             # vanilla / AD / ADAE on nine panels
-    # Fig. 4's vanilla, AD and ADAE runs on the ablation pairs are the same runs as Fig. 3's
-    assert len(set(fig3) & set(fig4)) == 3 * 3 * 5
-    assert len(both) == 255
-    assert all(r in both for p in spec.panels for r in spec.panel_runs(p, seeds))
-
-
-def test_variant_colours_are_one_per_variant(spec):
-    colours = [v.color for v in spec.variants.values()]
-    assert len(set(colours)) == len(colours)
-    names = {v.name for p in spec.panels_of("fig4") for v in p.variants}
-    assert names == {"vanilla", "AD", "ADAE"}
 
 
 @pytest.mark.slow
@@ -65,7 +45,7 @@ def test_plan_counts_only_what_this_invocation_trains(workdir, fake_a2):
 @pytest.mark.slow
 def test_cost_table_gives_core_hour_estimate(workdir):
     rows = ["task,agent,scale,epochs,seconds_per_epoch,seconds_per_run"]
-    for task, agent in {(r.task, r.agent) for r in figspec.load(workdir / "config/figures.yaml").runs([11])}:
+    for task, agent in {(r.task, r.agent) for r in load(workdir / "config/figures.yaml").runs([11])}:
         rows.append(f"{task},{agent},quick,6,60,360")
     (workdir / "config" / "cost_table.csv").write_text("\n".join(rows) + "\n")
     proc = snakemake(workdir, "-n", *NO_PROFILE, "--config", "scale=quick", "batch=none")
@@ -132,7 +112,7 @@ def test_finished_runs_of_older_budgets_stop_the_plan(workdir):
 
     from a2.config import loop_config, to_dict
 
-    run = figspec.Run("griddoorkey15", "dqn", "0.75", "none", 11)
+    run = Run("griddoorkey15", "dqn", "0.75", "none", 11)
     d = workdir / run.dir("quick")
     d.mkdir(parents=True)
     (d / "progress.csv").write_text("epoch,test_success\n1,0.0\n")
@@ -257,41 +237,11 @@ def test_a_batch_job_trains_all_its_runs_with_one_command(workdir, fake_a2):
     proc = snakemake(workdir, "-n", "-p", *NO_PROFILE, "fig4a", "--config", "scale=smoke", "seeds=[11,22]")
     out = proc.stdout
     assert "--eta 0.75 --tau 0.3 --seeds 11,22 --scale smoke" in out
-    assert "--out results/smoke/runs/griddoorkey15-dqn/eta0.75-tau0.3 " in out
+    assert "--out results/smoke/runs/griddoorkey15-dqn/eta0.75-tau0.3;" in out  # then the log redirect
 
 
 # ---------------------------------------------------------------- config/figures.yaml checks
-VANILLA = 'vanilla:    {eta: 0.0,  tau: null, name: vanilla, label: "vanilla (η = 0)",   color: "#1f77b4"}'
-FIG4A = "a: {task: griddoorkey15,     agent: dqn,  study: general, variants: [vanilla, ad, adae]}"
-
-
-@pytest.mark.parametrize("old,new,msg", [
-    (VANILLA, VANILLA + "\n  " + VANILLA, "line 17: key 'vanilla' appears twice in one mapping (first on line 16)"),
-    ("eta: 0.0,  tau: null, name: vanilla", "eta: 1.5,  tau: null, name: vanilla",
-     "variants.vanilla.eta: 1.5 is not allowed; allowed: share of demonstrated episodes: a number in [0, 1]"),
-    ("eta: 0.0,  tau: null, name: vanilla", "eta: 0.0,  tau: 0, name: vanilla",
-     "variants.vanilla.tau: 0 is not allowed; allowed: adaptive-exploration rate tau_S: a number in (0, 1], or null"),
-    ("eta: 0.0,  tau: null, name: vanilla", "eta: 0.0,  tau: 1.5, name: vanilla", "variants.vanilla.tau: 1.5"),
-    ('"vanilla (η = 0)",   color: "#1f77b4"', '"vanilla (η = 0)"',
-     "variants.vanilla: the field 'color' is missing; give a matplotlib colour"),
-    (FIG4A, FIG4A.replace("griddoorkey15,    ", "chestpush,"),
-     "figures.fig4.panels.a.agent: dqn cannot train chestpush (a robot task); allowed: ddpg or sac"),
-    ("b: {task: chestpush,     agent: ddpg", "b: {task: griddoorkey15, agent: ddpg",
-     "figures.fig3.panels.b.agent: ddpg cannot train griddoorkey15 (a grid task); allowed: dqn"),
-    ("chestpush: {title: ChestPush}", "chestpush: {title: ChestPush, kind: robot}",
-     "tasks.chestpush: unknown field(s) 'kind'; allowed: title"),  # a task's kind is the registry's
-    ("chestpush: {title: ChestPush}", "chestpush: {title: ChestPush}\n  chestpull: {title: ChestPull}",
-     "tasks.chestpull: not a task of the paper's; allowed: griddoorkey15"),
-    ("variants: [vanilla, ad, adae]}", "variants: [vanilla, ad, adea]}", "unknown variant(s) ['adea']"),
-])
-def test_figure_declaration_is_checked_as_a_whole(workdir, old, new, msg):
-    path = workdir / "config" / "figures.yaml"
-    text = path.read_text()
-    assert old in text
-    path.write_text(text.replace(old, new, 1))
-    with pytest.raises(ValueError) as err:
-        figspec.load(path)
-    assert str(path) in str(err.value) and msg in str(err.value), str(err.value)
+# (the checks themselves: tests/experiments/test_spec.py)
 
 
 def test_bad_figure_declaration_stops_the_plan(workdir):

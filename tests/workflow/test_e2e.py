@@ -12,7 +12,8 @@ import pandas as pd
 import pytest
 from conftest import REPO, copy_workflow, job_counts, snakemake
 
-import figspec
+from a2.experiments.batches import train_groups
+from a2.experiments.spec import load
 
 SEEDS = [int(s) for s in os.environ.get("A2_E2E_SEEDS", "11").split(",")]
 
@@ -20,14 +21,14 @@ SEEDS = [int(s) for s in os.environ.get("A2_E2E_SEEDS", "11").split(",")]
 @pytest.mark.slow
 @pytest.mark.e2e
 def test_smoke_scale_runs_the_whole_dag(tmp_path):
-    spec = figspec.load(REPO / "config" / "figures.yaml")
+    spec = load(REPO / "config" / "figures.yaml")
     wd = copy_workflow(tmp_path / "wf")
     seeds = "[" + ",".join(map(str, SEEDS)) + "]"
     start = time.monotonic()
     proc = snakemake(wd, "-j2", "--config", "scale=smoke", f"seeds={seeds}", timeout=1800)
     wall = time.monotonic() - start
     print(f"smoke end-to-end with seeds {SEEDS}: {wall:.0f} s")
-    groups = figspec.train_groups(spec, spec.runs(SEEDS), "variant")
+    groups = train_groups(spec, spec.runs(SEEDS), "variant")
     assert job_counts(proc.stdout + proc.stderr).get("train") == len(groups)
 
     for fid in [p.id for p in spec.panels] + spec.figure_ids():

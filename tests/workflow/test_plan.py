@@ -1,20 +1,17 @@
-"""What the workflow checks before its first job (workflow/scripts/plancheck.py, common.smk):
-the plan's cost against max_wall_hours, writable folders, misspelt config keys and targets."""
+"""What the workflow checks before its first job (a2.experiments.plan_checks through common.smk):
+the plan's cost against max_wall_hours, writable folders, misspelt config keys and targets. The
+checks as plain functions: tests/experiments/test_plan_checks.py and test_estimates.py."""
 
 from __future__ import annotations
 
-import errno
 import os
 import re
-import tempfile
-from pathlib import Path
 
 import pytest
 
 from conftest import snakemake
 
-import figspec
-import plancheck
+from a2.experiments.plan_checks import unknown_targets
 
 NO_PROFILE = ("--workflow-profile", "none")
 ESTIMATE = re.compile(r"batch_speedup\.csv: ([\d,.]+) core-hours, about ([\d,.]+) h of wall time")
@@ -49,54 +46,6 @@ def test_quick_estimate_is_within_30_percent_of_the_measured_quick_dag(workdir):
                                   "batch=none").stdout)
     assert solo > 2 * QUICK_TRAIN_CORE_S / 3600  # solo costs: what batching saves is real
     assert "stops before its first job" not in proc.stdout
-
-
-def test_batch_speedup_interpolates_the_measured_sizes():
-    table = plancheck.read_speedups(Path(__file__).resolve().parents[2] / "config/batch_speedup.csv")
-    assert set(table) == {"dqn", "ddpg", "sac"}
-    assert plancheck.speedup(table, "dqn", 1) == 1.0
-    assert plancheck.speedup(table, "dqn", 5) == pytest.approx(2.45)
-    assert plancheck.speedup(table, "dqn", 3) == pytest.approx(1 + 1.45 / 2)
-    assert plancheck.speedup(table, "dqn", 10) == pytest.approx((2.45 + 3.10) / 2)
-    assert plancheck.speedup(table, "dqn", 55) == pytest.approx(3.10)  # the largest size measured
-    assert plancheck.speedup(table, "ppo", 5) == 1.0  # not measured: costed as solo runs
-    assert plancheck.read_speedups("/nonexistent.csv") == {}
-
-
-def test_batched_core_hours_divide_solo_costs_by_the_speedup():
-    runs = tuple(figspec.Run("griddoorkey15", "dqn", "0", "none", s) for s in (1, 2, 3, 4, 5))
-    group = figspec.TrainGroup("griddoorkey15", "dqn", runs, "eta0-taunone")
-    solo = figspec.TrainGroup("chestpush", "ddpg", (figspec.Run("chestpush", "ddpg", "0", "none", 1),), "x")
-    table = {("griddoorkey15", "dqn", "quick"): {"seconds_per_run": 720.0},
-             ("chestpush", "ddpg", "quick"): {"seconds_per_run": 360.0}}
-    speedups = {"dqn": [(1, 1.0), (5, 2.0)]}
-    hours, missing = plancheck.batched_core_hours([group, solo], "quick", table, speedups, threads=1)
-    assert missing == [] and hours == pytest.approx((5 * 720 / 2 + 360) / 3600)
-    assert plancheck.batched_core_hours([group], "quick", table, speedups, threads=2)[0] == pytest.approx(1.0)
-    assert plancheck.batched_core_hours([solo], "smoke", table, speedups) == (None, [("chestpush", "ddpg")])
-
-
-@pytest.mark.parametrize("dryrun, local, cores, nodes, n, how", [
-    (False, True, 2, None, 2, "on 2 cores (-j2)"),           # snakemake -j2
-    (False, True, 1, None, 1, "on 1 core (-j1)"),
-    (True, True, 1, 2, 2, "with 2 jobs at once (-j2)"),     # snakemake -n -j2: Snakemake sets cores 1
-    (True, True, 2, None, 2, "on 2 cores (-j2)"),           # snakemake -n with profiles/default
-    (True, True, 2, 300, 300, "with 300 jobs at once (-j300)"),  # -n --profile profiles/slurm
-    (False, False, 2, 300, 300, "with 300 cluster jobs at once (jobs: 300)"),  # --profile profiles/slurm
-])
-def test_parallel_slots_follow_cores_or_cluster_jobs(dryrun, local, cores, nodes, n, how):
-    slots = plancheck.parallel_slots(dryrun, local, cores, nodes)
-    assert (slots.n, slots.how) == (n, how)
-
-
-def test_wall_limit_message_names_the_estimate_and_the_ways_on():
-    slots = plancheck.parallel_slots(False, True, 2, None)
-    assert plancheck.wall_limit_error(16.0, slots, 8, 10) is None  # 8 h on 2 cores: fits
-    msg = plancheck.wall_limit_error(1409.0, slots, 8, 255)
-    assert msg.startswith("[a2] error: this plan does not finish in max_wall_hours=8: 255 training runs")
-    assert "1,409.0 core-hours, about 704.5 h of wall time on 2 cores (-j2)" in msg
-    assert "snakemake -j2 --config scale=quick" in msg and "snakemake --profile profiles/slurm" in msg
-    assert "snakemake -j2 --config max_wall_hours=705" in msg and "Nothing was started" in msg
 
 
 # -- max_wall_hours in the workflow ----------------------------------------------
@@ -165,29 +114,6 @@ def test_read_only_results_stops_with_one_line(workdir, fake_a2):
     assert "chmod -R u+w results" in proc.stderr and "Traceback" not in proc.stderr
 
 
-@pytest.mark.parametrize("code, reason, fix", [
-    (errno.EACCES, "Permission denied", "chmod -R u+w results/smoke/logs"),
-    (errno.EROFS, "Read-only file system", "chmod -R u+w results/smoke/logs"),
-    (errno.ENOSPC, "No space left on device", "free space on its disk"),
-])
-def test_unwritable_folder_names_the_folder_and_the_fix(tmp_path, monkeypatch, code, reason, fix):
-    (tmp_path / "results/smoke/logs").mkdir(parents=True)
-    files = ["results/smoke/logs/train/a.log", "figures/smoke/fig4a.png"]
-    assert plancheck.unwritable_folder(files, tmp_path) is None  # both writable (figures/ made later)
-    real = tempfile.mkstemp
-
-    def refuse(*args, dir=None, **kw):
-        if Path(dir).name == "logs":
-            raise OSError(code, os.strerror(code))
-        return real(*args, dir=dir, **kw)
-
-    monkeypatch.setattr(plancheck.tempfile, "mkstemp", refuse)
-    msg = plancheck.unwritable_folder(files, tmp_path)
-    assert msg.startswith(f"[a2] error: cannot write in results/smoke/logs ({reason}), where this run "
-                          f"writes results/smoke/logs/train/a.log")
-    assert fix in msg and "\n" not in msg and not list((tmp_path / "results/smoke/logs").iterdir())
-
-
 # -- config keys and targets -------------------------------------------------------
 
 def test_misspelt_config_key_suggests_the_key_meant(workdir):
@@ -200,16 +126,6 @@ def test_misspelt_config_key_suggests_the_key_meant(workdir):
     assert "'zzz' is not a config key; known keys: scale, seeds," in proc.stderr
 
 
-def test_config_problems_suggest_nested_keys_too():
-    import yaml
-
-    schema = yaml.safe_load((Path(plancheck.__file__).parents[1] / "schemas/config.schema.yaml").read_text())
-    cfg = {"scale": "quick", "seeds": [11], "band": "minmax", "smoothing_window": 5, "allow_partial": False,
-           "ceiling_episodes": {"paper": 1, "early": 1, "quick": 1, "smoke": 1, "smok": 2}}
-    assert plancheck.config_problems(cfg, schema) == [
-        "under 'ceiling_episodes': 'smok' is not a config key; did you mean 'smoke'?"]
-
-
 def test_unknown_target_lists_the_figure_targets(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4z", "--config", "scale=smoke", check=False)
     assert proc.returncode == 1
@@ -219,4 +135,4 @@ def test_unknown_target_lists_the_figure_targets(workdir):
     assert "fig4i" in listing and "others: all stats claims" in listing
     assert "Targets go before --config" in listing
     # known targets, files and paths are not questioned
-    assert plancheck.unknown_targets(["fig4a", "results/x.csv", "Snakefile"], ["fig4a"], workdir) == []
+    assert unknown_targets(["fig4a", "results/x.csv", "Snakefile"], ["fig4a"], workdir) == []

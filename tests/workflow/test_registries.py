@@ -5,10 +5,12 @@ from pathlib import Path
 
 import yaml
 
-import figspec
 from a2.agents import AGENTS, agent_class
 from a2.config import AGENT_CONFIGS, SCALES
 from a2.envs import PAPER_TASKS, TASKS
+from a2.experiments.grid import SCALES as WORKFLOW_SCALES
+from a2.experiments.spec import load
+from a2.experiments.spec_checks import agents_for
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -18,7 +20,7 @@ def test_the_config_schemas_enums_equal_the_registry():
     figures = yaml.safe_load((ROOT / "workflow" / "schemas" / "figures.schema.yaml").read_text())
     panel = figures["properties"]["figures"]["additionalProperties"]["properties"]["panels"]
     agent_enum = panel["additionalProperties"]["properties"]["agent"]["enum"]
-    assert config["properties"]["scale"]["enum"] == list(SCALES) == list(figspec.SCALES)
+    assert config["properties"]["scale"]["enum"] == list(SCALES) == list(WORKFLOW_SCALES)
     assert agent_enum == list(AGENT_CONFIGS) == list(AGENTS)
 
 
@@ -26,7 +28,7 @@ def test_agents_and_tasks_pair_by_the_registry():
     """An agent fits a task when its action kind (its config's `discrete`) is the task's."""
     for name in AGENTS:
         assert agent_class(name).discrete == AGENT_CONFIGS[name].discrete
-    assert figspec.agents_for("griddoorkey25") == ["dqn"] and figspec.agents_for("blockstack") == ["ddpg", "sac"]
-    spec = figspec.load(ROOT / "config" / "figures.yaml")
+    assert agents_for("griddoorkey25") == ["dqn"] and agents_for("blockstack") == ["ddpg", "sac"]
+    spec = load(ROOT / "config" / "figures.yaml")
     assert set(spec.tasks) == set(PAPER_TASKS)
     assert all(p.kind == TASKS[p.task].kind for p in spec.panels)

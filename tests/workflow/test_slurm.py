@@ -24,7 +24,10 @@ import pytest
 import yaml
 from conftest import REPO, copy_workflow, snakemake
 
-import figspec
+from a2.experiments.batches import TrainGroup, train_groups
+from a2.experiments.estimates import read_cost_table, runtime_minutes
+from a2.experiments.grid import Run
+from a2.experiments.spec import load
 
 PANEL = "fig4a"
 SMOKE_SEEDS = [11, 22]
@@ -84,12 +87,12 @@ def _minutes(limit: str) -> int:
 def _expected_train(scale: str, runs) -> dict[str, dict]:
     """Per training rule: the CPUs, memory (MB) and minutes the config and cost table ask for."""
     cfg = yaml.safe_load((REPO / "config/config.yaml").read_text())
-    table = figspec.read_cost_table(REPO / "config/cost_table.csv")
-    spec = figspec.load(REPO / "config/figures.yaml")
+    table = read_cost_table(REPO / "config/cost_table.csv")
+    spec = load(REPO / "config/figures.yaml")
     want = {}
-    for g in figspec.train_groups(spec, runs, cfg["batch"]):
-        minutes = sum(figspec.runtime_minutes(r.task, r.agent, scale, table, cfg["runtime_safety"],
-                                              cfg["default_runtime_min"]) for r in g.runs)
+    for g in train_groups(spec, runs, cfg["batch"]):
+        minutes = sum(runtime_minutes(r.task, r.agent, scale, table, cfg["runtime_safety"],
+                                      cfg["default_runtime_min"]) for r in g.runs)
         want[g.name] = {"cpus": cfg["train_threads"], "mem": cfg["mem_mb_train"] * len(g.runs),
                         "minutes": minutes, "group": g}
     return want
@@ -100,7 +103,7 @@ def _since() -> str:
 
 
 def test_panel_through_slurm_profile(tmp_path):
-    spec = figspec.load(REPO / "config/figures.yaml")
+    spec = load(REPO / "config/figures.yaml")
     wd = copy_workflow(tmp_path / "wf")
     since, start = _since(), time.monotonic()
     proc = _run_profile(wd, PANEL, "--config", "scale=smoke", f"seeds={SMOKE_SEEDS}".replace(" ", ""),
@@ -156,7 +159,7 @@ def _cancel_jobs_in(wd: Path) -> None:
         subprocess.run(["scancel", *ids], timeout=30)
 
 
-def _cancel_after_first_epoch(wd: Path, run: figspec.Run, rule: str, proc: subprocess.Popen) -> int:
+def _cancel_after_first_epoch(wd: Path, run: Run, rule: str, proc: subprocess.Popen) -> int:
     """scancel the run's job once it has checkpointed an epoch; return the epochs it had done."""
     folder = wd / run.dir("quick")
     deadline = time.monotonic() + 180
@@ -173,7 +176,7 @@ def _cancel_after_first_epoch(wd: Path, run: figspec.Run, rule: str, proc: subpr
                          + (proc.stdout.read() if proc.poll() is not None else "(still running)"))
 
 
-def _uninterrupted(tmp_path: Path, group: figspec.TrainGroup) -> subprocess.Popen:
+def _uninterrupted(tmp_path: Path, group: TrainGroup) -> subprocess.Popen:
     """The same a2 train command run straight through, outside SLURM: the reference."""
     cmd = (f"a2 train --task {group.task} --agent {group.agent} {group.run_flags()} --scale quick "
            f"--threads 1 --out {tmp_path / 'ref'}")
@@ -183,10 +186,10 @@ def _uninterrupted(tmp_path: Path, group: figspec.TrainGroup) -> subprocess.Pope
 
 
 def test_cancelled_job_is_resubmitted_and_resumes(tmp_path):
-    spec = figspec.load(REPO / "config/figures.yaml")
+    spec = load(REPO / "config/figures.yaml")
     eta, tau = CANCEL_VARIANT
     run = next(r for r in spec.panel_runs(spec.panel(CANCEL_PANEL), [11]) if (r.eta, r.tau) == (eta, tau))
-    group = figspec.train_groups(spec, [run], "variant")[0]
+    group = train_groups(spec, [run], "variant")[0]
     wd = copy_workflow(tmp_path / "wf")
     since, start = _since(), time.monotonic()
     ref = _uninterrupted(tmp_path, group)

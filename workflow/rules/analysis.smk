@@ -6,7 +6,7 @@ rule summarise_stats:
     input:
         # success-curve figures only: a subgoals figure re-reads the same runs' other columns
         tables=lambda wc: [f"results/{wc.scale}/{f}.csv" for f in SPEC.curve_figures()],
-        code=["workflow/scripts/smallsample.py"],  # imported by the script: a change reruns it
+        code=experiment_code("stats"),  # run by the script: a change reruns it
     output:
         csv="results/{scale}/stats.csv",
         md="results/{scale}/stats.md",
@@ -30,7 +30,7 @@ rule aggregate_view:
         spec="config/figures.yaml",
         claims="config/claims.yaml",
         per_seed="results/{scale}/per_seed.csv",
-        code=["workflow/scripts/claimspec.py", "workflow/scripts/rlmetrics.py", "workflow/scripts/resample.py"],
+        code=experiment_code("aggregate_view"),
     output:
         csv="results/{scale}/aggregate.csv",
         pdf="figures/{scale}/aggregate.pdf",
@@ -55,7 +55,7 @@ rule evaluate_claims:
         claims="config/claims.yaml",
         per_seed="results/{scale}/per_seed.csv",
         aggregate="results/{scale}/aggregate.csv",
-        code=["workflow/scripts/claimspec.py", "workflow/scripts/claimsreport.py", "workflow/scripts/smallsample.py"],
+        code=experiment_code("claims_report"),
     output:
         md="results/{scale}/claims.md",
         html=report("results/{scale}/claims.html", caption="../report/claims.rst", category="Claims"),
@@ -78,6 +78,7 @@ rule tabulate_cost:
     input:
         progress=lambda wc: run_inputs(wc.scale, RUNS),
         table=["config/cost_table.csv"] if COST_TABLE_PATH.exists() else [],
+        code=experiment_code("cost_report"),
     output:
         csv="results/{scale}/cost.csv",
         md="results/{scale}/cost.md",

@@ -10,10 +10,14 @@ from pathlib import Path
 import yaml
 from snakemake.utils import validate
 
-sys.path.insert(0, str(Path(workflow.basedir) / "workflow" / "scripts"))
-import figspec  # noqa: E402  (workflow/scripts/figspec.py)
-import plancheck  # noqa: E402  (workflow/scripts/plancheck.py: the checks made before the first job)
-from a2.config import AGENT_CONFIGS  # noqa: E402  (the one list of agents)
+# The workflow's logic is the package layer a2.experiments (installed with the package:
+# pip install -e ".[workflow]"); these rule files only hand it what Snakemake knows.
+from a2.config import AGENT_CONFIGS  # the one list of agents
+from a2.experiments import estimates, plan_checks  # plan_checks: the checks made before the first job
+from a2.experiments.batches import train_groups
+from a2.experiments.grid import SCALES, stale_message, stale_runs
+from a2.experiments.sources import sources as experiment_code
+from a2.experiments.spec import load as load_figures
 
 SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -21,7 +25,7 @@ SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
 def _check_config(cfg):
     """Stop before any job with one line per wrong key, naming the allowed values (and the
     key meant, for a misspelt one); a message, not a traceback, and exit status 1."""
-    lines = plancheck.config_problems(cfg, yaml.safe_load(SCHEMA.read_text()))
+    lines = plan_checks.config_problems(cfg, yaml.safe_load(SCHEMA.read_text()))
     if lines:
         print("[a2] error: invalid configuration (config/config.yaml or --config):\n"
               + "\n".join(f"  {line}" for line in lines), file=sys.stderr, flush=True)
@@ -46,21 +50,21 @@ validate(config, str(SCHEMA))  # snakemake's own check; also fills schema defaul
 
 SCALE = config["scale"]
 SEEDS = [int(s) for s in config["seeds"]]
-SPEC = figspec.load(Path(workflow.basedir) / "config" / "figures.yaml")
+SPEC = load_figures(Path(workflow.basedir) / "config" / "figures.yaml")
 FIGURES = SPEC.figure_ids()
 PANELS = [p.id for p in SPEC.panels]
 RUNS = SPEC.runs(SEEDS)
-# Finished runs trained with other loop settings than the scale has now (figspec.stale_runs):
+# Finished runs trained with other loop settings than the scale has now (stale_runs):
 # they stop only the targets that would draw them (run_inputs), so one stale run does not
 # block the rest of its scale. Jobs need not re-read them.
-_STALE = dict(figspec.stale_runs(RUNS, SCALE)) if workflow.is_main_process else {}
+_STALE = dict(stale_runs(RUNS, SCALE)) if workflow.is_main_process else {}
 COST_TABLE_PATH = Path(workflow.basedir) / "config" / "cost_table.csv"
-COST_TABLE = figspec.read_cost_table(COST_TABLE_PATH)
-BATCH_SPEEDUPS = plancheck.read_speedups(Path(workflow.basedir) / "config" / "batch_speedup.csv")
+COST_TABLE = estimates.read_cost_table(COST_TABLE_PATH)
+BATCH_SPEEDUPS = estimates.read_speedups(Path(workflow.basedir) / "config" / "batch_speedup.csv")
 HAVE_LATEXMK = shutil.which("latexmk") is not None
 
 wildcard_constraints:
-    scale="|".join(figspec.SCALES),
+    scale="|".join(SCALES),
     task="[a-z0-9]+",
     agent="|".join(AGENT_CONFIGS),
     eta=r"[0-9.]+",
@@ -84,11 +88,11 @@ def _planned_train_groups():
 
 
 def _plan_cost(groups):
-    """(core-hours or None, pairs the cost table lacks, plancheck.Slots of this invocation)."""
-    core_hours, lacking = plancheck.batched_core_hours(groups, SCALE, COST_TABLE, BATCH_SPEEDUPS,
+    """(core-hours or None, pairs the cost table lacks, plan_checks.Slots of this invocation)."""
+    core_hours, lacking = estimates.batched_core_hours(groups, SCALE, COST_TABLE, BATCH_SPEEDUPS,
                                                        config["train_threads"])
     res = workflow.resource_settings
-    slots = plancheck.parallel_slots(workflow.dryrun, workflow.local_exec, res.cores, res.nodes)
+    slots = plan_checks.parallel_slots(workflow.dryrun, workflow.local_exec, res.cores, res.nodes)
     return core_hours, lacking, slots
 
 
@@ -108,11 +112,11 @@ def _announce():
         pass  # nothing to train: no estimate to give
     elif core_hours is not None:
         msg.append(f"[a2] estimated compute from config/cost_table.csv, batches costed with "
-                   f"config/batch_speedup.csv: {plancheck.hours(core_hours)} core-hours, about "
-                   f"{plancheck.hours(core_hours / slots.n)} h of wall time {slots.how}.")
+                   f"config/batch_speedup.csv: {plan_checks.hours(core_hours)} core-hours, about "
+                   f"{plan_checks.hours(core_hours / slots.n)} h of wall time {slots.how}.")
         if workflow.dryrun and core_hours / slots.n > config["max_wall_hours"]:
             msg.append(f"[a2] that is above max_wall_hours={config['max_wall_hours']:g}: a real run of this "
-                       f"plan stops before its first job (ways on: {plancheck.QUICK}, {plancheck.SLURM}, "
+                       f"plan stops before its first job (ways on: {plan_checks.QUICK}, {plan_checks.SLURM}, "
                        f"or --config max_wall_hours={math.ceil(core_hours / slots.n)}).")
     elif not COST_TABLE:
         msg.append("[a2] core-hour estimate unavailable: config/cost_table.csv is missing.")
@@ -135,7 +139,7 @@ def _check_wall_time():
     if not groups:
         return
     core_hours, _, slots = _plan_cost(groups)
-    error = None if core_hours is None else plancheck.wall_limit_error(
+    error = None if core_hours is None else plan_checks.wall_limit_error(
         core_hours, slots, config["max_wall_hours"], sum(len(g.runs) for g in groups))
     if error:
         print(error, file=sys.stderr, flush=True)
@@ -149,7 +153,7 @@ def _check_writable():
         return
     files = [str(f) for job in workflow.dag.needrun_jobs()
              for f in [*job.output, *job.log, *([job.benchmark] if job.benchmark else [])]]
-    error = plancheck.unwritable_folder(files, Path.cwd())
+    error = plan_checks.unwritable_folder(files, Path.cwd())
     if error:
         print(error, file=sys.stderr, flush=True)
         sys.exit(1)
@@ -161,10 +165,10 @@ def _explain_unknown_targets():
     Snakemake has no hook for an unknown target (it fails while building the DAG, before
     onstart), so this runs at exit and reads the targets from its DAG settings."""
     targets = getattr(getattr(workflow, "dag_settings", None), "targets", None) or ()
-    unknown = plancheck.unknown_targets(targets, [r.name for r in workflow.rules], Path.cwd())
+    unknown = plan_checks.unknown_targets(targets, [r.name for r in workflow.rules], Path.cwd())
     if unknown:
         others = ["all", "stats", "claims", "cost", "runs", "ceilings", "paper", "report_assets"]
-        print(plancheck.unknown_target_message(unknown, FIGURES, PANELS, others), file=sys.stderr, flush=True)
+        print(plan_checks.unknown_target_message(unknown, FIGURES, PANELS, others), file=sys.stderr, flush=True)
 
 
 def _announce_after_dry_run():
@@ -248,8 +252,8 @@ def built_figures(scale, ids, exts=("pdf", "png")):
 
 def train_runtime_of(task, agent, scale):
     """Minutes for one solo run: cost-table seconds_per_run x runtime_safety + 5 (or the default)."""
-    return figspec.runtime_minutes(task, agent, scale, COST_TABLE, config["runtime_safety"],
-                                   config["default_runtime_min"])
+    return estimates.runtime_minutes(task, agent, scale, COST_TABLE, config["runtime_safety"],
+                                     config["default_runtime_min"])
 
 
 def panel_runs(panel_id):
@@ -261,7 +265,7 @@ def run_inputs(scale, runs):
     run among them stops the plan here, naming it and the fix, before any job."""
     stale = [(r, _STALE[r]) for r in runs if r in _STALE]
     if stale:
-        raise ValueError(figspec.stale_message(stale, scale))
+        raise ValueError(stale_message(stale, scale))
     files = [r.progress(scale) for r in runs]
     if config["allow_partial"]:
         files = [f for f in files if Path(f).exists()]

@@ -1,12 +1,14 @@
 # Tidy aggregation and plotting. Plots depend on the aggregated CSVs (and the
 # ceiling files) only, so restyling re-plots without touching any run: the
-# plotting script is tracked by its mtime, which the train rule never sees.
+# plotting code (the script, and the a2.experiments modules it runs, listed as
+# `code` inputs) is tracked by its mtime, which the train rule never sees.
 
 rule aggregate_panel:
     """One panel's runs -> tidy CSV (panel, task, agent, variant, seed, epoch, success, ...)."""
     input:
         spec="config/figures.yaml",
         runs=lambda wc: run_inputs(wc.scale, panel_runs(wc.panel)),
+        code=experiment_code("tidy"),
     output:
         "results/{scale}/tidy/{panel}.csv",
     log:
@@ -25,7 +27,8 @@ rule aggregate_panel:
 rule aggregate_figure:
     """All panels of one figure in one tidy CSV."""
     input:
-        lambda wc: [f"results/{wc.scale}/tidy/{p.id}.csv" for p in SPEC.panels_of(wc.fig)],
+        tables=lambda wc: [f"results/{wc.scale}/tidy/{p.id}.csv" for p in SPEC.panels_of(wc.fig)],
+        code=experiment_code("tidy"),
     output:
         report("results/{scale}/{fig}.csv", category="Data", caption="../report/tidy.rst"),
     log:
@@ -43,6 +46,7 @@ rule plot_panel:
         spec="config/figures.yaml",
         csv="results/{scale}/tidy/{panel}.csv",
         ceiling=lambda wc: ceiling_files(wc.scale, [SPEC.panel(wc.panel).task]),
+        code=experiment_code("plot"),
     output:
         pdf="figures/{scale}/{panel}.pdf",
         png=report("figures/{scale}/{panel}.png", caption="../report/panel.rst",
@@ -68,6 +72,7 @@ rule plot_figure:
         spec="config/figures.yaml",
         csv="results/{scale}/{fig}.csv",
         ceiling=lambda wc: ceiling_files(wc.scale, SPEC.tasks_of(wc.fig)),
+        code=experiment_code("plot"),
     output:
         pdf="figures/{scale}/{fig}.pdf",
         png=report("figures/{scale}/{fig}.png", caption="../report/figure.rst", category="Figures"),

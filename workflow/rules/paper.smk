@@ -8,6 +8,7 @@ rule paper_pdf:
         figures=lambda wc: figure_outputs(wc.scale, PANELS + FIGURES, exts=("pdf",)),
         claims="results/{scale}/claims_table.tex",
         strips=lambda wc: render_outputs(wc.scale),
+        code=experiment_code("sheet"),
     output:
         "results/{scale}/paper/a2_sheet.pdf",
     log:

@@ -1,7 +1,7 @@
-# The figure declaration (config/figures.yaml), checked by workflow/scripts/figspec.py
+# The figure declaration (config/figures.yaml), checked by a2/experiments/spec_checks.py
 # before anything is planned. Each `description` is what an error message shows as the
 # allowed values; rules that link sections (a panel's variants and task exist, DQN only
-# on grid tasks) are checked in figspec.py.
+# on grid tasks) are checked there too.
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: "a mapping with three sections: variants, tasks, figures"
 type: object

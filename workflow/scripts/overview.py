@@ -1,119 +1,14 @@
-"""The aggregate view (rule aggregate_view): rliable's IQM and probability of improvement.
+"""Rule aggregate_view: rliable's IQM and probability of improvement over the per-seed metrics,
+as a table and one figure (a2.experiments.aggregate_view holds how)."""
 
-Reads the per-seed metrics (stats.py) and the ``aggregate`` declaration of config/claims.yaml:
-per panel and over every panel that has runs of all the declared variants, the IQM of each
-variant and the probability that one variant's run beats another's, each with a stratified
-bootstrap interval drawn from its own random stream (``resample.stream``: the statistic, the
-metric, what is compared and the panels it spans), so adding runs to one panel changes
-only that panel's rows and the all-panel rows. Writes a table and one figure.
-"""
+from a2.experiments.scriptlog import open_log
 
-import sys
-from pathlib import Path
+smk = snakemake  # noqa: F821  (the object Snakemake gives a script)
+log = open_log(smk)  # first, so that everything below, an import error too, lands in the rule's log
 
-import matplotlib
+from a2.experiments.aggregate_view import aggregate_view  # noqa: E402
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import claimspec  # noqa: E402
-import figspec  # noqa: E402
-from resample import stream  # noqa: E402
-from rlmetrics import improvement_interval, iqm_interval  # noqa: E402
-from scriptlog import open_log  # noqa: E402
-
-METRIC = {"auc": "AUC", "final": "final success"}
-COLUMNS = ["statistic", "metric", "compared", "scope", "panels", "runs", "estimate", "low", "high"]
-
-
-def runs_of(per_seed: pd.DataFrame, panel: figspec.Panel, ref: str, metric: str) -> np.ndarray:
-    """The per-seed values of one variant (id or legend name) of a panel."""
-    vid = claimspec.resolve(panel, ref).id
-    sel = per_seed[(per_seed["panel"] == panel.id) & (per_seed["variant"] == vid)]
-    return sel[metric].dropna().to_numpy(dtype=float)
-
-
-def _rows(scope: str, panels: list[figspec.Panel], per_seed: pd.DataFrame, decl: dict, metric: str,
-          n_boot: int, seed: int) -> list[dict]:
-    """IQM of every variant and P(improvement) of every pair over ``panels``."""
-    ids = ",".join(p.id for p in panels)
-    out = []
-    for ref in decl["variants"]:
-        strata = [runs_of(per_seed, p, ref, metric) for p in panels]
-        est = iqm_interval(strata, n_boot, stream(seed, "iqm", metric, ref, ids))
-        out.append(dict(zip(COLUMNS, ("IQM", metric, ref, scope, len(panels), sum(map(len, strata)), *est))))
-    for a, b in decl["pairs"]:
-        pairs = [(runs_of(per_seed, p, a, metric), runs_of(per_seed, p, b, metric)) for p in panels]
-        est = improvement_interval(pairs, n_boot, stream(seed, "poi", metric, f"{a}>{b}", ids))
-        runs = sum(len(x) + len(y) for x, y in pairs)
-        out.append(dict(zip(COLUMNS, ("P(improvement)", metric, f"{a} > {b}", scope, len(panels), runs, *est))))
-    return out
-
-
-def aggregate_table(spec: figspec.FigureSpec, decl: dict, per_seed: pd.DataFrame, n_boot: int,
-                    seed: int) -> pd.DataFrame:
-    """Rows per panel with runs of every declared variant, then over all of those panels."""
-    panels = [p for p in claimspec.select(spec.panels, decl["panels"])
-              if all(len(runs_of(per_seed, p, v, "auc")) for v in decl["variants"])]
-    rows = []
-    for metric in decl["metrics"]:
-        for p in panels:
-            rows += _rows(p.id, [p], per_seed, decl, metric, n_boot, seed)
-        if len(panels) > 1:
-            rows += _rows("all panels", panels, per_seed, decl, metric, n_boot, seed)
-    return pd.DataFrame(rows, columns=COLUMNS)
-
-
-def _interval_plot(ax, rows: pd.DataFrame, label_col: str, title: str, xlim: tuple[float, float]) -> None:
-    """Points with horizontal 95 % interval bars, one line per row (top to bottom)."""
-    y = np.arange(len(rows))[::-1]
-    ax.errorbar(rows["estimate"], y, xerr=[rows["estimate"] - rows["low"], rows["high"] - rows["estimate"]],
-                fmt="o", color="#333333", ecolor="#888888", capsize=3)
-    ax.set_yticks(y, rows[label_col])
-    ax.set_xlim(*xlim)
-    ax.set_title(title, fontsize=10)
-    ax.grid(axis="x", alpha=0.3)
-
-
-def draw(table: pd.DataFrame, scale: str, out: list[str]) -> None:
-    """One figure: IQM per variant and metric (all panels), P(improvement) per pair and scope."""
-    import plot  # the project's deterministic save (no PDF creation date)
-
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), constrained_layout=True)
-    if table.empty:
-        for ax in axes:
-            ax.axis("off")
-        axes[1].text(0.5, 0.5, "no panel has runs of every variant yet", ha="center")
-    else:
-        last = table["scope"].iloc[-1]  # 'all panels' when there are several, else the one panel
-        panels = ", ".join(dict.fromkeys(s for s in table["scope"] if s != "all panels"))
-        iqm_rows = table[(table["statistic"] == "IQM") & (table["scope"] == last)]
-        _interval_plot(axes[0], iqm_rows.assign(what=iqm_rows["compared"] + ", " + iqm_rows["metric"].map(METRIC)),
-                       "what", f"IQM over {panels}", (-0.02, 1.02))
-        for ax, metric in zip(axes[1:], ("auc", "final")):
-            poi = table[(table["statistic"] == "P(improvement)") & (table["metric"] == metric)]
-            _interval_plot(ax, poi.assign(what=poi["compared"] + ", " + poi["scope"]), "what",
-                           f"P(improvement), {METRIC[metric]}", (-0.02, 1.02))
-            ax.axvline(0.5, color="#bbbbbb", lw=1, ls="--")
-    fig.suptitle(f"Aggregate view ({scale} scale): stratified-bootstrap 95 % intervals over seeds", fontsize=11)
-    for path in out:
-        plot.save(fig, path)
-    plt.close(fig)
-
-
-def _main(smk) -> None:
-    log = open_log(smk)
-    spec = figspec.load(smk.input.spec)
-    _, decl = claimspec.load(spec, smk.input.claims)
-    per_seed = pd.read_csv(smk.input.per_seed)
-    table = aggregate_table(spec, decl, per_seed, int(smk.params.n_boot), int(smk.params.boot_seed))
-    table.to_csv(smk.output.csv, index=False, float_format="%.6g")
-    draw(table, smk.wildcards.scale, [smk.output.pdf, smk.output.png])
-    print(f"{len(table)} aggregate rows", file=log)
-
-
-if "snakemake" in globals():
-    _main(snakemake)  # noqa: F821
+table = aggregate_view(smk.input.spec, smk.input.claims, smk.input.per_seed, int(smk.params.n_boot),
+                       int(smk.params.boot_seed), smk.wildcards.scale, [smk.output.pdf, smk.output.png])
+table.to_csv(smk.output.csv, index=False, float_format="%.6g")
+print(f"{len(table)} aggregate rows", file=log)

@@ -3,7 +3,7 @@
 The claims are data: config/claims.yaml says, per claim, which panels, which metric, which
 variants are compared and in which direction. This module turns that into ``CheckSpec``
 objects, one per scope (a panel, an agent or all panels), each a weighted sum of
-within-panel contrasts; ``claims.py`` evaluates them and ``claimsreport.py`` renders them.
+within-panel contrasts; ``claims`` evaluates them and ``claims_report`` renders them.
 Nothing here reads a run, so the expansion can be tested against figures.yaml alone.
 """
 
@@ -15,9 +15,10 @@ from typing import Any
 
 import yaml
 
-import figspec
+from a2.experiments import CHECKOUT
+from a2.experiments.spec import FigureSpec, Panel, Variant
 
-CLAIMS_YAML = Path(__file__).resolve().parents[2] / "config" / "claims.yaml"
+CLAIMS_YAML = CHECKOUT / "config" / "claims.yaml"
 METRIC_NAMES = {"auc": "AUC", "final": "final", "spread": "spread"}
 TESTS = ("greater", "small")
 
@@ -62,7 +63,7 @@ class ClaimSpec:
     checks: tuple[CheckSpec, ...]
 
 
-def short(v: figspec.Variant, study: str) -> str:
+def short(v: Variant, study: str) -> str:
     """A variant as the statistic names it: its legend name, or its value in an ablation."""
     if study == "eta":
         return f"eta {v.eta:g}"
@@ -71,7 +72,7 @@ def short(v: figspec.Variant, study: str) -> str:
     return v.name
 
 
-def resolve(panel: figspec.Panel, ref: str) -> figspec.Variant:
+def resolve(panel: Panel, ref: str) -> Variant:
     """A variant of ``panel`` by id, else by its legend name when that is unique there."""
     by_id = [v for v in panel.variants if v.id == ref]
     by_name = [v for v in panel.variants if v.name == ref]
@@ -81,19 +82,21 @@ def resolve(panel: figspec.Panel, ref: str) -> figspec.Variant:
     return found[0]
 
 
-def select(panels: list[figspec.Panel], where: dict[str, Any]) -> list[figspec.Panel]:
+def select(panels: list[Panel], where: dict[str, Any]) -> list[Panel]:
     """The panels whose attributes (study, kind, agent, task, figure) equal ``where``'s."""
     return [p for p in panels if all(getattr(p, k) == v for k, v in where.items())]
 
 
-def _contrast(panel: figspec.Panel, plus: list[str], minus: list[str] | str) -> Contrast:
+def _contrast(panel: Panel, plus: list[str], minus: list[str] | str) -> Contrast:
+    """The declared sides as variant ids of ``panel``; ``minus: strongest`` keeps every other one."""
     p = tuple(resolve(panel, r).id for r in plus)
     if minus == "strongest":
         return Contrast(panel.id, p, tuple(v.id for v in panel.variants if v.id not in p), strongest=True)
     return Contrast(panel.id, p, tuple(resolve(panel, r).id for r in minus))
 
 
-def _statistic(metric: str, panel: figspec.Panel, c: Contrast) -> str:
+def _statistic(metric: str, panel: Panel, c: Contrast) -> str:
+    """How the report names the contrast, e.g. "AUC(AD) - AUC(vanilla)"."""
     m = METRIC_NAMES[metric]
     names = {v.id: short(v, panel.study) for v in panel.variants}
     plus = ", ".join(names[v] for v in c.plus)
@@ -101,7 +104,7 @@ def _statistic(metric: str, panel: figspec.Panel, c: Contrast) -> str:
     return f"{m}({plus}) - {m}({minus})"
 
 
-def _key(cid: str, panel: figspec.Panel, plus: list[str], each: bool) -> str:
+def _key(cid: str, panel: Panel, plus: list[str], each: bool) -> str:
     """C1.fig4a; with ``each`` the compared value too: C7.fig3d.tau0.5."""
     if not each:
         return f"{cid}.{panel.id}"
@@ -109,7 +112,7 @@ def _key(cid: str, panel: figspec.Panel, plus: list[str], each: bool) -> str:
     return f"{cid}.{panel.id}.{panel.study}{(v.tau if panel.study == 'tau' else v.eta):g}"
 
 
-def per_panel_checks(cid: str, decl: dict, panels: list[figspec.Panel]) -> list[CheckSpec]:
+def per_panel_checks(cid: str, decl: dict, panels: list[Panel]) -> list[CheckSpec]:
     """``per: panel`` (with ``each``: one check per listed variant of each panel)."""
     each = "each" in decl
     out = []
@@ -122,7 +125,8 @@ def per_panel_checks(cid: str, decl: dict, panels: list[figspec.Panel]) -> list[
     return out
 
 
-def _side(panels: list[figspec.Panel], which: Any) -> list[figspec.Panel]:
+def _side(panels: list[Panel], which: Any) -> list[Panel]:
+    """One side of an ``across`` comparison: the first or last panel, or those matching a selection."""
     if which == "first":
         return panels[:1]
     if which == "last":
@@ -130,8 +134,8 @@ def _side(panels: list[figspec.Panel], which: Any) -> list[figspec.Panel]:
     return select(panels, which)
 
 
-def across_check(cid: str, key: str, scope: str, decl: dict, panels: list[figspec.Panel],
-                 spec: figspec.FigureSpec) -> CheckSpec | None:
+def across_check(cid: str, key: str, scope: str, decl: dict, panels: list[Panel],
+                 spec: FigureSpec) -> CheckSpec | None:
     """Gain (plus minus minus) averaged over one set of panels minus that over another."""
     hi, lo = _side(panels, decl["across"]["plus"]), _side(panels, decl["across"]["minus"])
     if not hi or not lo or set(p.id for p in hi) & set(p.id for p in lo):
@@ -145,7 +149,7 @@ def across_check(cid: str, key: str, scope: str, decl: dict, panels: list[figspe
     return CheckSpec(key, cid, scope, f"gain({names[0]}) - gain({names[1]})", decl["metric"], decl["test"], parts)
 
 
-def expand(cid: str, decl: dict, spec: figspec.FigureSpec) -> list[CheckSpec]:
+def expand(cid: str, decl: dict, spec: FigureSpec) -> list[CheckSpec]:
     """The checks one declaration makes on the panels the figure declaration has."""
     if decl.get("test") not in TESTS or decl.get("metric") not in METRIC_NAMES:
         raise ValueError(f"claims.yaml {cid}: test must be one of {TESTS}, metric one of {list(METRIC_NAMES)}")
@@ -168,7 +172,7 @@ def expand(cid: str, decl: dict, spec: figspec.FigureSpec) -> list[CheckSpec]:
     raise ValueError(f"claims.yaml {cid}: per must be panel, agent or all, not {per!r}")
 
 
-def load(spec: figspec.FigureSpec, path: str | Path = CLAIMS_YAML) -> tuple[list[ClaimSpec], dict]:
+def load(spec: FigureSpec, path: str | Path = CLAIMS_YAML) -> tuple[list[ClaimSpec], dict]:
     """(claims with their expanded checks, the aggregate view's declaration)."""
     raw = yaml.safe_load(Path(path).read_text())
     caveats = raw.get("caveats", {})

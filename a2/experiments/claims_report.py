@@ -1,4 +1,4 @@
-"""The claims report as Markdown, HTML and a LaTeX summary table (rule claims).
+"""The claims report as Markdown, HTML and a LaTeX summary table (rule evaluate_claims).
 
 The report is a list of blocks (heading, paragraph, table); each table is a pandas DataFrame
 of formatted cells that pandas renders (Markdown through tabulate, HTML, LaTeX through its
@@ -10,10 +10,14 @@ from __future__ import annotations
 import html
 import math
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
-from claims import CONTRADICTS, SUPPORTS, UNCLEAR, ClaimResult, Result
+from a2.experiments import claims_spec
+from a2.experiments.claims import CONTRADICTS, SUPPORTS, UNCLEAR, ClaimResult, Result, Rules, evaluate
+from a2.experiments.spec import load
 
 SCALE_CAVEATS = {
     "smoke": "The smoke scale trains a few episodes to test the pipeline; its verdicts say nothing about "
@@ -31,7 +35,8 @@ CHECK_COLUMNS = ["check", "scope", "statistic", "design", "estimate", "95% CI", 
                  "detectable", "verdict", "note"]
 
 
-def signed(x: float) -> str:
+def signed(x: float | None) -> str:
+    """An estimate with its sign, three decimals; '-' for none."""
     return "-" if x is None or math.isnan(x) else f"{x:+.3f}"
 
 
@@ -59,6 +64,7 @@ def check_row(r: Result, n_seeds: int) -> dict[str, str]:
 
 
 def summary_frame(claims: list[ClaimResult], n_seeds: int) -> pd.DataFrame:
+    """One row per claim: its verdict (* when some check had fewer seeds) and its checks' count."""
     rows = []
     for c in claims:
         v = [r.verdict for r in c.checks]
@@ -69,6 +75,7 @@ def summary_frame(claims: list[ClaimResult], n_seeds: int) -> pd.DataFrame:
 
 
 def aggregate_frame(agg: pd.DataFrame) -> pd.DataFrame:
+    """The aggregate view's table (``aggregate_view``) as formatted cells."""
     view = agg.assign(estimate=agg["estimate"].map(lambda x: f"{x:.3f}"),
                       ci=[f"[{lo:.3f}, {hi:.3f}]" for lo, hi in zip(agg["low"], agg["high"])])
     return view[["statistic", "metric", "compared", "scope", "runs", "estimate", "ci"]].rename(
@@ -77,13 +84,17 @@ def aggregate_frame(agg: pd.DataFrame) -> pd.DataFrame:
 
 @dataclass
 class Report:
+    """The whole report as blocks (``blocks``), rendered three ways from the same tables."""
+
     claims: list[ClaimResult]
     scale: str
     n_seeds: int
-    cfg: dict
+    cfg: dict[str, Any]
+    """final_epochs, bootstrap_samples, min_effect, equivalence_margin: the settings it states."""
     aggregate: pd.DataFrame
 
     def intro(self) -> list[tuple[str, object]]:
+        """The title and how every number and verdict below was made."""
         c = self.cfg
         return [
             ("h1", f"Claims of the paper, checked at the `{self.scale}` scale"),
@@ -112,6 +123,7 @@ class Report:
         ]
 
     def blocks(self) -> list[tuple[str, object]]:
+        """Headings, paragraphs and tables in order: the summary, the aggregate view, each claim."""
         paper = [c for c in self.claims if c.spec.source == "paper"]
         ours = [c for c in self.claims if c.spec.source != "paper"]
         out = self.intro() + [("h2", "Summary"), ("table", summary_frame(paper, self.n_seeds))]
@@ -138,6 +150,7 @@ class Report:
         return out
 
     def markdown(self) -> str:
+        """claims.md: tables through tabulate."""
         parts = []
         for kind, body in self.blocks():
             if kind == "table":
@@ -147,6 +160,7 @@ class Report:
         return "\n\n".join(parts) + "\n"
 
     def html(self, title: str) -> str:
+        """claims.html, one self-contained page (the Snakemake report embeds it)."""
         body = []
         for kind, content in self.blocks():
             if kind == "table":
@@ -166,3 +180,12 @@ class Report:
         frame["checks s/c/?"] = frame["checks s/c/?"].str.replace(" / ", "/")
         styler = frame.style.hide(axis="index").format(escape="latex").format_index(escape="latex", axis=1)
         return styler.to_latex(column_format=r"l>{\raggedright\arraybackslash}p{0.58\textwidth}ll", hrules=True)
+
+
+def claims_report(spec_path: str | Path, claims_path: str | Path, per_seed: str | Path, aggregate: str | Path,
+                  scale: str, n_seeds: int, cfg: dict[str, Any]) -> Report:
+    """What rule evaluate_claims runs: every claim of ``claims_path`` evaluated on the per-seed
+    metrics, with the aggregate view's table, as a ``Report`` to write three ways."""
+    claims, _ = claims_spec.load(load(spec_path), claims_path)
+    results = evaluate(claims, pd.read_csv(per_seed), Rules(float(cfg["min_effect"]), float(cfg["equivalence_margin"])))
+    return Report(results, scale, int(n_seeds), cfg, pd.read_csv(aggregate))

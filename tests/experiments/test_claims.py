@@ -1,23 +1,15 @@
-"""The claims report's statistics: the pairing it relies on, small-sample validity by
-simulation, checks that do not disturb each other, the declaration, and the README's numbers."""
-
-import re
+"""a2.experiments.claims: the pairing the checks rely on, small-sample validity of the verdict
+rules by simulation, verdicts per design, and checks that do not disturb each other."""
 
 import numpy as np
 import pandas as pd
 import pytest
 import torch
-from conftest import REPO
+from synthetic import RULES, per_seed_frame
 
-import claims
-import claimspec
-import claimsreport
-import overview
-import rlmetrics
-import smallsample as ss
-from resample import stream
-
-RULES = claims.Rules(min_effect=0.05, margin=0.1)
+import a2.experiments.smallsample as ss
+from a2.experiments import claims, claims_spec
+from a2.experiments.aggregate_view import aggregate_table
 
 
 # ----------------------------------------------------------------------------- the pairing
@@ -76,12 +68,6 @@ def noise(kind: str, rng: np.random.Generator, shape) -> np.ndarray:
     return g if kind == "right" else -g
 
 
-def test_t_distribution_matches_the_tables():
-    np.testing.assert_allclose(ss.t_quantile(0.975, [1, 2, 4, 30]), [12.7062, 4.3027, 2.7764, 2.0423], atol=1e-4)
-    assert float(ss.t_quantile(0.8, 4)) == pytest.approx(0.9410, abs=1e-4)
-    np.testing.assert_allclose(ss.t_cdf(ss.t_quantile([0.1, 0.6, 0.99], 2.6), 2.6), [0.1, 0.6, 0.99])
-
-
 @pytest.mark.parametrize("kind", ["normal", "right", "left"])
 @pytest.mark.parametrize("n", [3, 5])
 def test_paired_checks_cover_the_true_effect_and_rarely_support_a_null_one(n, kind):
@@ -120,27 +106,12 @@ def test_a_changes_little_check_rarely_supports_a_difference_at_the_margin(kind)
     assert claims.supports_small(lo, hi, 0.5).mean() < 0.05
 
 
-def test_exact_tests_enumerate_every_arrangement():
-    pg, pl = ss.signflip_p(np.array([0.1, 0.2, 0.3, 0.4, 0.5]))
-    assert (pg, pl) == (1 / 32, 1.0)
-    assert ss.paired([0.1, 0.2, -0.05]).min_p == 1 / 8  # 3 paired seeds can never reach 0.05
-    pg, _, smallest = ss.relabel_p(np.array([0.9, 0.8, 0.85]), np.array([0.1, 0.2, 0.3, 0.25, 0.15]))
-    assert smallest == 1 / 56 and pg == 1 / 56
-
-
 # ----------------------------------------------------------------- checks on per-seed data
 
 
-def per_seed_frame(groups: dict[tuple[str, str], list[float]], seeds=(11, 22, 33, 44, 55)) -> pd.DataFrame:
-    """A per_seed.csv stand-in: every metric equal to the listed values, one per seed."""
-    rows = [dict(panel=p, variant=v, seed=s, final=x, auc=x, spread=x / 10)
-            for (p, v), xs in groups.items() for s, x in zip(seeds, xs)]
-    return pd.DataFrame(rows)
-
-
-def check(key: str, metric: str, test: str, plus, minus, panel: str = "p") -> claimspec.CheckSpec:
-    c = claimspec.Contrast(panel, tuple(plus), tuple(minus))
-    return claimspec.CheckSpec(key, "X", panel, key, metric, test, ((1.0, c),))
+def check(key: str, metric: str, test: str, plus, minus, panel: str = "p") -> claims_spec.CheckSpec:
+    c = claims_spec.Contrast(panel, tuple(plus), tuple(minus))
+    return claims_spec.CheckSpec(key, "X", panel, key, metric, test, ((1.0, c),))
 
 
 def test_verdicts_paired_unpaired_and_too_few_seeds():
@@ -181,7 +152,7 @@ def test_adding_runs_to_one_panel_changes_no_other_check(spec):
     before = pd.DataFrame(rows)
     extra = before[(before.panel == "fig4b") & (before.seed == 55)].assign(seed=66, auc=0.9, final=0.95)
     after = pd.concat([before, extra], ignore_index=True)
-    claim_specs, agg = claimspec.load(spec)
+    claim_specs, agg = claims_spec.load(spec)
     results = [{r.spec.key: r for c in claims.evaluate(claim_specs, df, RULES) for r in c.checks}
                for df in (before, after)]
     reads_fig4b = {r.spec.key for r in results[0].values() if any(pa == "fig4b" for pa, _ in r.spec.groups())}
@@ -189,100 +160,7 @@ def test_adding_runs_to_one_panel_changes_no_other_check(spec):
     for key, r in results[0].items():
         numbers = [(x.estimate, x.low, x.high, x.p, x.verdict, x.detectable) for x in (r, results[1][key])]
         assert (numbers[0] == numbers[1]) != (key in reads_fig4b), key
-    tables = [overview.aggregate_table(spec, agg, df, 500, 0) for df in (before, after)]
+    tables = [aggregate_table(spec, agg, df, 500, 0) for df in (before, after)]
     keep = [t[~t.scope.isin(["fig4b", "all panels"])].reset_index(drop=True) for t in tables]
     pd.testing.assert_frame_equal(keep[0], keep[1])
     assert not tables[0].equals(tables[1])
-
-
-def test_aggregate_definitions():
-    assert rlmetrics.iqm(np.array([0.0, 1, 2, 3, 100, 5, 6, 7])) == pytest.approx(np.mean([2, 3, 5, 6]))
-    assert rlmetrics.improvement(np.array([1.0, 2.0]), np.array([1.0, 0.0])) == pytest.approx(0.875)
-    point, lo, hi = rlmetrics.improvement_interval([(np.array([1.0, 2, 3]), np.array([0.0, 0, 0]))], 200,
-                                                   stream(0, "t"))
-    assert point == lo == hi == 1.0
-    a, b = stream(0, "poi", "auc", "fig4a").random(3), stream(0, "poi", "auc", "fig4b").random(3)
-    assert not np.array_equal(a, b) and np.array_equal(a, stream(0, "poi", "auc", "fig4a").random(3))
-
-
-# --------------------------------------------------------------- declaration and report
-
-
-def test_claims_are_declared_once_and_expand_over_the_figures(spec):
-    claim_specs, agg = claimspec.load(spec)
-    keys = [ch.key for c in claim_specs for ch in c.checks]
-    assert len(keys) == len(set(keys))
-    assert [c.id for c in claim_specs] == [f"C{i}" for i in range(1, 11)] + ["F1"]
-    assert {c.id for c in claim_specs if c.source == "ours"} == {"F1"}
-    c7 = next(c for c in claim_specs if c.id == "C7")
-    assert all("0.1" not in ch.statistic and ch.test == "small" for ch in c7.checks)  # C8's value is exempt
-    assert {ch.key for ch in c7.checks} >= {"C7.fig3d.tau0.5", "C7.fig3d.tau1"}
-    c3 = next(c for c in claim_specs if c.id == "C3").checks[0]
-    assert sum(w for w, _ in c3.parts) == pytest.approx(0.0)  # robot average minus grid average
-    assert agg["pairs"] == [["AD", "vanilla"], ["ADAE", "AD"]]
-
-
-def _rows(md: str) -> dict[str, list[str]]:
-    """Table rows of a claims.md, by their first cell (a check key or a claim id)."""
-    out = {}
-    for line in md.splitlines():
-        if line.startswith("| ") and not line.startswith("|:"):
-            cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            out.setdefault(cells[0], cells)
-    return out
-
-
-NUMBER = re.compile(r"(?<![\w.])[+-]?\d+\.\d+")
-
-
-def readme_items(section: str) -> list[str]:
-    """The section's bullets (with their continuation lines) and paragraphs, one string each."""
-    items: list[list[str]] = []
-    for line in section.splitlines():
-        if not line.strip():
-            items.append([])
-        elif line.startswith("- ") or not items or not items[-1]:
-            items.append([line])
-        elif line.startswith("  ") or not items[-1][0].startswith("- "):
-            items[-1].append(line)
-        else:
-            items.append([line])
-    return [" ".join(x) for x in items if x]
-
-
-def test_readme_numbers_equal_the_committed_claims_report():
-    """Every README bullet or paragraph that names a check (`C1.fig4a`) or a claim (`C1`)
-    quotes that row of results/paper/claims.md: each decimal number in it is one of the row's,
-    and the row's verdict is in it."""
-    rows = _rows((REPO / "results/paper/claims.md").read_text())
-    section = (REPO / "docs" / "results.md").read_text().split("## Results so far", 1)[1].split("\n## ", 1)[0]
-    quoted = 0
-    for item in readme_items(section):
-        keys = re.findall(r"`((?:C\d+|F\d+)(?:\.[\w.]+)?)`", item)
-        if not keys:
-            continue
-        assert len(set(keys)) == 1, f"one check per README item: {item}"
-        row = rows[keys[0]]
-        numbers = set(NUMBER.findall(" ".join(row))) | {n.lstrip("+") for n in NUMBER.findall(" ".join(row))}
-        for n in NUMBER.findall(item):
-            assert n in numbers, f"{n} in the README's {keys[0]} item is not in claims.md: {row}"
-        verdict = row[2] if len(row) == 4 else row[9]  # summary row or check row
-        assert verdict in item, (keys[0], verdict)
-        quoted += 1
-    assert quoted >= 20
-
-
-def test_report_renders_markdown_html_and_latex_from_the_same_tables(spec):
-    df = per_seed_frame({(p.id, v.id): [0.5 + 0.1 * v.eta + 0.01 * i for i in range(5)]
-                         for p in spec.panels for v in p.variants})
-    claim_specs, agg = claimspec.load(spec)
-    results = claims.evaluate(claim_specs, df, RULES)
-    cfg = dict(final_epochs=5, bootstrap_samples=200, min_effect=0.05, equivalence_margin=0.1)
-    report = claimsreport.Report(results, "smoke", 5, cfg, overview.aggregate_table(spec, agg, df, 200, 0))
-    md, page = report.markdown(), report.html("t")
-    assert md.count("\n## C") == 10 and "\n## F1:" in md and claimsreport.SCALE_CAVEATS["smoke"] in md
-    assert "so its grid 'vanilla' ran our AD setting" in md[md.index("## C1:"):md.index("## C2:")]
-    assert "Caveat" not in md[md.index("## C5:"):md.index("## C6:")]
-    assert page.count("<table") == md.count("\n|:") and "&lt;" not in md
-    assert report.latex().count("\\\\") == 11  # header + the ten claims of the paper
-    assert "first 12 epochs" in claimsreport.Report(results, "quick", 5, cfg, report.aggregate).markdown()

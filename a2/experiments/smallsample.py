@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 ALPHA = 0.05
 """Two-sided level of every interval (95 %) and one-sided level of every exact test."""
@@ -48,7 +49,7 @@ def _betacf(a: np.ndarray, b: np.ndarray, x: np.ndarray, iters: int = 500) -> np
     return h
 
 
-def betainc(a, b, x) -> np.ndarray:
+def betainc(a: ArrayLike, b: ArrayLike, x: ArrayLike) -> np.ndarray:
     """Regularised incomplete beta I_x(a, b) (the t distribution needs nothing more)."""
     a, b, x = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (a, b, x)))
     xs = np.clip(x, 1e-300, 1 - 1e-16)
@@ -58,21 +59,21 @@ def betainc(a, b, x) -> np.ndarray:
     return np.where(x <= 0, 0.0, np.where(x >= 1, 1.0, out))
 
 
-def t_cdf(t, df) -> np.ndarray:
+def t_cdf(t: ArrayLike, df: ArrayLike) -> np.ndarray:
     """P(T <= t) for Student's t with ``df`` (real, > 0) degrees of freedom."""
     t, df = np.broadcast_arrays(np.asarray(t, dtype=float), np.asarray(df, dtype=float))
     tail = 0.5 * betainc(df / 2, 0.5, df / (df + t * t))
     return np.where(t >= 0, 1.0 - tail, tail)
 
 
-def t_pdf(t, df) -> np.ndarray:
+def t_pdf(t: ArrayLike, df: ArrayLike) -> np.ndarray:
     """Density of Student's t."""
     t, df = np.asarray(t, dtype=float), np.asarray(df, dtype=float)
     log_c = _lgamma((df + 1) / 2) - _lgamma(df / 2) - 0.5 * np.log(df * math.pi)
     return np.exp(log_c - (df + 1) / 2 * np.log1p(t * t / df))
 
 
-def t_quantile(p, df) -> np.ndarray:
+def t_quantile(p: ArrayLike, df: ArrayLike) -> np.ndarray:
     """Inverse of ``t_cdf``: Newton's method from 0. The cdf is concave above 0, so every
     step stays below the root and the iteration rises to it without overshooting."""
     if np.ndim(p) == 0 and np.ndim(df) == 0:
@@ -86,7 +87,8 @@ def _t_quantile_one(p: float, df: float) -> float:
     return float(_t_quantile(p, df))
 
 
-def _t_quantile(p, df) -> np.ndarray:
+def _t_quantile(p: ArrayLike, df: ArrayLike) -> np.ndarray:
+    """``t_quantile`` elementwise (Newton's method from 0, on the upper half by symmetry)."""
     p, df = np.broadcast_arrays(np.asarray(p, dtype=float), np.asarray(df, dtype=float))
     q = np.where(p >= 0.5, p, 1 - p)
     x = np.zeros_like(q)
@@ -114,7 +116,7 @@ class Interval:
     """Smallest p-value the exact test can give with these seeds (1 / number of arrangements)."""
 
 
-def t_interval(estimate, se, df) -> tuple[np.ndarray, np.ndarray]:
+def t_interval(estimate: ArrayLike, se: ArrayLike, df: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Two-sided (1 - ALPHA) interval estimate +- t_{1-ALPHA/2, df} se."""
     half = t_quantile(1 - ALPHA / 2, df) * np.asarray(se, dtype=float)
     return np.asarray(estimate) - half, np.asarray(estimate) + half
@@ -143,7 +145,7 @@ def paired_stats(d: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     return d.mean(axis=-1), d.std(axis=-1, ddof=1) / math.sqrt(n), n - 1
 
 
-def paired(d) -> Interval:
+def paired(d: ArrayLike) -> Interval:
     """Mean of per-seed differences, its t interval (df n - 1) and the exact sign-flip test."""
     d = np.asarray(d, dtype=float)
     est, se, df = paired_stats(d)

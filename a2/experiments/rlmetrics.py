@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from resample import percentile_ci
+from a2.experiments.resample import percentile_ci
 
 
 def iqm(scores: np.ndarray) -> np.ndarray:

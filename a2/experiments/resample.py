@@ -1,8 +1,8 @@
 """Resampling seeds with replacement, and the random stream each statistic draws from.
 
 Plots (``band: bootstrap95``) draw their per-epoch bands here; the aggregate view
-(``overview.py``) its stratified bootstrap. The claims' checks need no resampling: their
-intervals are t intervals and their tests enumerate every arrangement (``smallsample.py``).
+(``aggregate_view``) its stratified bootstrap. The claims' checks need no resampling: their
+intervals are t intervals and their tests enumerate every arrangement (``smallsample``).
 Every bootstrapped statistic draws from its own stream, seeded with ``bootstrap_seed``
 and the statistic's name and scope (``stream``), so that adding runs to one panel cannot
 move the interval of a statistic that does not read them.

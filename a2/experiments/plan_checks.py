@@ -1,15 +1,15 @@
-"""Checks and estimates the workflow makes at plan time, before its first job.
+"""Checks the workflow makes at plan time, before its first job.
 
 workflow/rules/common.smk calls these with what Snakemake knows (the config, the DAG's
 planned jobs, the cores or cluster jobs given); they hold the logic so that it can be
 tested without Snakemake and so that a mistake is told in one line instead of a traceback
 or a job that cannot finish: a wrong config key, a plan longer than ``max_wall_hours``, a
-folder that cannot be written, a target name that does not exist.
+folder that cannot be written, a target name that does not exist. The plan's core-hours
+themselves come from ``estimates``.
 """
 
 from __future__ import annotations
 
-import csv
 import difflib
 import errno
 import math
@@ -17,9 +17,7 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
-
-import figspec
+from typing import Any, Iterable, Sequence
 
 QUICK = "--config scale=quick"
 SLURM = "--profile profiles/slurm"
@@ -38,7 +36,7 @@ def _unknown_keys(instance: dict, schema: dict) -> list[str]:
     return lines
 
 
-def config_problems(cfg: dict, schema: dict) -> list[str]:
+def config_problems(cfg: dict[str, Any], schema: dict[str, Any]) -> list[str]:
     """One line per wrong key of ``cfg`` against the config schema, naming what is allowed.
 
     Written for a person at the command line: jsonschema's own texts ("Additional
@@ -68,50 +66,7 @@ def config_problems(cfg: dict, schema: dict) -> list[str]:
     return lines
 
 
-# -- the plan's cost ---------------------------------------------------------------
-
-def read_speedups(path: str | Path) -> dict[str, list[tuple[int, float]]]:
-    """agent -> [(batch size, speed-up over solo runs)], sorted, with (1, 1.0); {} if absent.
-
-    The file (config/batch_speedup.csv) holds what benchmarks/bench_batched.py measured, so
-    that the plan's estimate follows the benchmark rather than a number in the code."""
-    path = Path(path)
-    if not path.exists():
-        return {}
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
-    out: dict[str, dict[int, float]] = {}
-    for row in csv.DictReader(lines):
-        out.setdefault(row["agent"], {1: 1.0})[int(row["runs"])] = float(row["speedup"])
-    return {agent: sorted(points.items()) for agent, points in out.items()}
-
-
-def speedup(speedups: dict[str, list[tuple[int, float]]], agent: str, runs: int) -> float:
-    """Speed-up of a batch of ``runs`` runs of ``agent``: linear between the measured sizes,
-    the largest measured size's beyond it (a guess, not an extrapolation), 1 if unmeasured."""
-    points = speedups.get(agent) or [(1, 1.0)]
-    if runs <= points[0][0]:
-        return points[0][1]
-    for (r0, s0), (r1, s1) in zip(points, points[1:]):
-        if runs <= r1:
-            return s0 + (s1 - s0) * (runs - r0) / (r1 - r0)
-    return points[-1][1]
-
-
-def batched_core_hours(groups: Iterable[figspec.TrainGroup], scale: str, table: dict,
-                       speedups: dict, threads: int = 1) -> tuple[float | None, list[tuple[str, str]]]:
-    """(core-hours of the training jobs ``groups``, or None; the (task, agent) pairs the cost
-    table lacks). A job's cost is the sum of its runs' solo costs over its batch's speed-up:
-    solo costs alone overestimated quick's batched grid jobs 2.3-fold."""
-    total, missing = 0.0, set()
-    for g in groups:
-        row = figspec.cost_row(table, g.task, g.agent, scale)
-        if row is None or "seconds_per_run" not in row:
-            missing.add((g.task, g.agent))
-            continue
-        solo = row["seconds_per_run"] * len(g.runs)
-        total += solo / speedup(speedups, g.agent, len(g.runs)) * threads / 3600.0
-    return (None if missing else total), sorted(missing)
-
+# -- the plan's wall time ----------------------------------------------------------
 
 @dataclass(frozen=True)
 class Slots:

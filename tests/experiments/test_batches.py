@@ -1,15 +1,16 @@
-"""The workflow and ``a2 train`` agree on where every run of a batch lives."""
+"""a2.experiments.batches: the workflow's training batches and ``a2 train`` agree on where
+every run of a batch lives."""
 
 import argparse
 import shlex
 
 import pytest
 
-import figspec
 from a2.cli.train_args import add_arguments, planned_runs
+from a2.experiments.batches import TrainGroup, train_groups
 
 
-def folders_a2_writes(group: figspec.TrainGroup, scale: str) -> list[str]:
+def folders_a2_writes(group: TrainGroup, scale: str) -> list[str]:
     p = argparse.ArgumentParser()
     add_arguments(p)
     argv = ["--task", group.task, "--agent", group.agent, *shlex.split(group.run_flags()),
@@ -20,7 +21,7 @@ def folders_a2_writes(group: figspec.TrainGroup, scale: str) -> list[str]:
 @pytest.mark.parametrize("mode", ["variant", "panel", "none"])
 def test_every_batch_writes_exactly_the_declared_run_folders(spec, mode):
     runs = spec.runs([11, 22])
-    groups = figspec.train_groups(spec, runs, mode)
+    groups = train_groups(spec, runs, mode)
     assert sorted(r for g in groups for r in g.runs) == sorted(runs)  # each run in one batch
     for g in groups:
         assert folders_a2_writes(g, "paper") == [r.dir("paper") for r in g.runs], g.name
@@ -28,10 +29,15 @@ def test_every_batch_writes_exactly_the_declared_run_folders(spec, mode):
 
 def test_a_large_batch_is_split_into_near_equal_parts(spec):
     runs = spec.panel_runs(spec.panel("fig4a"), [11, 22, 33, 44, 55])
-    groups = figspec.train_groups(spec, runs, "panel", max_runs=8)
+    groups = train_groups(spec, runs, "panel", max_runs=8)
     assert sorted(len(g.runs) for g in groups) == [7, 8]
     assert sorted(r for g in groups for r in g.runs) == sorted(runs)
     assert len({g.name for g in groups}) == 2
     for g in groups:  # parts still write exactly their runs' folders
         assert folders_a2_writes(g, "paper") == [r.dir("paper") for r in g.runs]
-    assert len(figspec.train_groups(spec, runs, "variant", max_runs=8)) == 3  # 5-run groups stay whole
+    assert len(train_groups(spec, runs, "variant", max_runs=8)) == 3  # 5-run groups stay whole
+
+
+def test_an_unknown_batch_mode_is_refused(spec):
+    with pytest.raises(ValueError, match="unknown batch mode 'seed'; choose variant, panel or none"):
+        train_groups(spec, spec.runs([11]), "seed")

@@ -1,0 +1,121 @@
+"""Compute-cost table (rule tabulate_cost): core-hours per task x agent, measured at the scale
+that ran and estimated for every scale from config/cost_table.csv (``estimates``), with the
+projected paper-scale total.
+
+Measured per run: the last ``wall_s`` of its progress.csv (the wall time of the batch it
+was trained in) x threads / the batch's size (run.json ``batch.size``), i.e. the run's
+share of the batch's core time; peak memory likewise from run.json where recorded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+import pandas as pd
+
+from a2.experiments.estimates import CostTable, cost_row, read_cost_table
+from a2.experiments.grid import SCALES, Run
+from a2.runs.folder import read_info
+
+
+def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.DataFrame:
+    """(task, agent, progress.csv path) of finished runs -> per-run core seconds and memory."""
+    rows = []
+    for task, agent, path in progress_files:
+        p = pd.read_csv(path)
+        if p.empty or "wall_s" not in p:
+            continue
+        info = read_info(Path(path).parent)[0] or {}
+        size = int((info.get("batch") or {}).get("size", 1))
+        rss = (info.get("finished") or {}).get("peak_rss_mb_per_run", float("nan"))
+        rows.append(dict(task=task, agent=agent, seconds=float(p["wall_s"].iloc[-1]) / size,
+                         max_rss_mb=float(rss)))
+    df = pd.DataFrame(rows, columns=["task", "agent", "seconds", "max_rss_mb"])
+    df["core_hours"] = df["seconds"] * threads / 3600.0
+    return df
+
+
+def _pair_row(task: str, agent: str, n: int, m: pd.DataFrame, scale: str, table: CostTable,
+              threads: int) -> dict[str, Any]:
+    """One task x agent: its runs in the grid, what its finished runs ``m`` measured, and the
+    table's estimate at every scale (paper-sized epochs derived from the paper row)."""
+    row = dict(task=task, agent=agent, runs_in_grid=n, measured_scale=scale, measured_runs=len(m),
+               measured_s_per_run=m.seconds.mean() if len(m) else float("nan"),
+               measured_core_hours=m.core_hours.sum() if len(m) else float("nan"),
+               measured_max_rss_mb=m.max_rss_mb.max() if len(m) else float("nan"))
+    for s in SCALES:
+        t = cost_row(table, task, agent, s) or {}
+        sec = t.get("seconds_per_run", float("nan"))
+        row[f"{s}_s_per_run_table"] = sec
+        row[f"{s}_core_hours_table"] = sec * n * threads / 3600.0
+    return row
+
+
+def cost_tables(runs: list[Run], scale: str, bench: pd.DataFrame, table: CostTable,
+                threads: int) -> tuple[pd.DataFrame, dict[str, float]]:
+    """(one row per task x agent of the grid, the totals: measured and per scale's estimate;
+    a scale's total is NaN when the table lacks any of its pairs)."""
+    pairs = sorted({(r.task, r.agent) for r in runs})
+    grid_count = pd.Series([(r.task, r.agent) for r in runs]).value_counts()
+    rows = [_pair_row(task, agent, int(grid_count[(task, agent)]),
+                      bench[(bench.task == task) & (bench.agent == agent)], scale, table, threads)
+            for task, agent in pairs]
+    df = pd.DataFrame(rows)
+    totals = {"measured_core_hours": df.measured_core_hours.sum(min_count=1)}
+    for s in SCALES:
+        col = df[f"{s}_core_hours_table"]
+        totals[f"{s}_core_hours_table"] = col.sum() if col.notna().all() else float("nan")
+    return df, totals
+
+
+def _number(x: float, nd: int = 2) -> str:
+    """A table cell: thousands separated, ``nd`` decimals; '-' for an unknown number."""
+    return "-" if pd.isna(x) else f"{x:,.{nd}f}"
+
+
+def markdown(df: pd.DataFrame, totals: dict[str, float], scale: str, have_table: bool) -> str:
+    """cost.md: the table, its totals and the projected paper-scale total."""
+    f = _number
+    out = [f"# Compute cost ({scale} scale measured; all scales estimated)", "",
+           "Measured = each finished run's share of its batch's wall time x threads (progress.csv, run.json). "
+           "Estimated = seconds_per_run from config/cost_table.csv x runs in the grid.", ""]
+    if not have_table:
+        out += ["config/cost_table.csv is missing: estimates are unavailable.", ""]
+    out += ["| task | agent | runs | measured s/run | measured core-h | smoke core-h (est.) | "
+            "quick core-h (est.) | paper core-h (est.) |", "|---|---|---|---|---|---|---|---|"]
+    for _, r in df.iterrows():
+        out.append(f"| {r.task} | {r.agent} | {r.runs_in_grid} | {f(r.measured_s_per_run, 1)} | "
+                   f"{f(r.measured_core_hours, 3)} | {f(r.smoke_core_hours_table)} | "
+                   f"{f(r.quick_core_hours_table)} | {f(r.paper_core_hours_table)} |")
+    out.append(f"| **total** | | {int(df.runs_in_grid.sum())} | | {f(totals['measured_core_hours'], 3)} | "
+               f"{f(totals['smoke_core_hours_table'])} | {f(totals['quick_core_hours_table'])} | "
+               f"{f(totals['paper_core_hours_table'])} |")
+    paper = totals["paper_core_hours_table"]
+    n = int(df.runs_in_grid.sum())
+    out += ["", f"Projected paper-scale total for these {n} runs: "
+            + (f"{paper:,.0f} core-hours." if not pd.isna(paper) else "unavailable (cost table lacks paper rows).")]
+    return "\n".join(out) + "\n"
+
+
+@dataclass
+class CostReport:
+    """What rule tabulate_cost writes (cost.csv, cost.md) and logs."""
+
+    table: pd.DataFrame
+    totals: dict[str, float]
+    markdown: str
+    measured_runs: int
+
+
+def cost_report(runs: Iterable[Run], scale: str, cost_table: str | Path | None, threads: int) -> CostReport:
+    """The cost report of the grid ``runs`` at ``scale`` (run folders relative to the working
+    directory): its finished runs measured, every scale estimated from ``cost_table`` (None:
+    no table, no estimates)."""
+    runs = list(runs)
+    done = [(r.task, r.agent, r.progress(scale)) for r in runs if Path(r.progress(scale)).exists()]
+    bench = measured(done, threads)
+    table = read_cost_table(cost_table) if cost_table else {}
+    df, totals = cost_tables(runs, scale, bench, table, threads)
+    return CostReport(df, totals, markdown(df, totals, scale, bool(table)), len(bench))

@@ -1,0 +1,113 @@
+"""What a learning-curve panel shows, as numbers and words; ``plot`` draws them.
+
+x = epoch, y = test success rate on the final goal without demonstrations; the line is the
+mean over seeds, the band min-max across seeds (or a 95 % bootstrap CI of the mean), both
+smoothed with a trailing running mean; the scripted solver's success share is a dashed line.
+Kept apart from matplotlib so that the summaries, the solver label's place and the notes
+under every figure can be tested as plain data.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable
+
+import numpy as np
+import pandas as pd
+
+from a2.experiments.resample import percentile_ci, seed_resamples
+
+
+@dataclass(frozen=True)
+class Style:
+    """How curves are summarised and labelled (from config/config.yaml and the rule)."""
+
+    band: str
+    """minmax | bootstrap95."""
+    window: int
+    """Trailing running-mean window in epochs (1 = no smoothing)."""
+    n_seeds: int
+    """Seeds configured: a curve with fewer says so in its legend."""
+    n_boot: int
+    boot_seed: int
+    scale: str
+
+
+def curve(sub: pd.DataFrame, band: str, window: int, n_boot: int, seed: int) -> pd.DataFrame:
+    """Per-epoch mean / low / high across seeds, smoothed; columns epoch, mean, low, high, n."""
+    wide = sub.pivot_table(index="epoch", columns="seed", values="success").sort_index()
+    vals = wide.to_numpy(dtype=float)
+    mean = np.nanmean(vals, axis=1)
+    if band == "minmax":
+        low, high = np.nanmin(vals, axis=1), np.nanmax(vals, axis=1)
+    else:  # bootstrap95: percentile CI of the mean across seeds, per epoch
+        idx = seed_resamples(vals.shape[1], n_boot, np.random.default_rng(seed))
+        low, high = percentile_ci(np.nanmean(vals[:, idx], axis=2), axis=1)  # epochs x n_boot
+    out = pd.DataFrame({"epoch": wide.index.to_numpy(), "mean": mean, "low": low, "high": high})
+    roll = out[["mean", "low", "high"]].rolling(window, min_periods=1).mean()
+    out[["mean", "low", "high"]] = roll
+    out["n"] = int(vals.shape[1])
+    return out
+
+
+def read_ceiling(paths: Iterable[str | Path]) -> dict[str, float]:
+    """task -> the scripted solver's success share, from the ``a2 ceiling`` files."""
+    out = {}
+    for p in paths:
+        d = json.loads(Path(p).read_text())
+        out[d["task"]] = float(d["solver_success"])
+    return out
+
+
+def line_width(i: int, n_variants: int) -> float:
+    """Line width of the i-th of a panel's variants: earlier ones are drawn wider and first, so
+    curves that coincide (e.g. several variants at 0) stay visible under the later, narrower ones."""
+    return 1.0 + 1.8 * (n_variants - 1 - i) / max(n_variants - 1, 1)
+
+
+LABEL_HEIGHT, LABEL_WIDTH = 0.08, 0.2
+"""Room the solver label takes: success-rate units above or below its line, share of the x range."""
+
+
+def ceiling_label_spot(curves: list[pd.DataFrame], level: float) -> tuple[float, str, str]:
+    """Where the solver label goes (x in axes fraction, ha, va): the first of right-above,
+    right-below, left-above, left-below whose box no curve's band enters, so the label never
+    sits on a curve that plateaus at the solver's level (right-above if every spot is taken)."""
+    spots = [(1.0, "right", "bottom"), (1.0, "right", "top"), (0.0, "left", "bottom"), (0.0, "left", "top")]
+    if not curves:
+        return spots[0]
+    first = min(float(c["epoch"].min()) for c in curves)
+    last = max(float(c["epoch"].max()) for c in curves)
+    span = max(last - first, 1.0)
+    for x, ha, va in spots:
+        lo_x, hi_x = (last - LABEL_WIDTH * span, last) if x == 1.0 else (first, first + LABEL_WIDTH * span)
+        lo_y, hi_y = (level, level + LABEL_HEIGHT) if va == "bottom" else (level - LABEL_HEIGHT, level)
+        if not any(((c["epoch"] >= lo_x) & (c["epoch"] <= hi_x) & (c["high"] >= lo_y) & (c["low"] <= hi_y)).any()
+                   for c in curves):
+            return x, ha, va
+    return spots[0]
+
+
+def band_note(st: Style, subgoals: bool = False) -> str:
+    """How the lines were made; subgoal panels draw no band (too many lines), so they say none."""
+    smooth = f"{st.window}-epoch running mean" if st.window > 1 else "no smoothing"
+    if subgoals:
+        return f"line: mean over seeds, no band; {smooth}"
+    what = "min-max across seeds" if st.band == "minmax" else "95% bootstrap CI of the mean"
+    return f"line: mean over seeds; band: {what}; {smooth}"
+
+
+def provenance(data: pd.DataFrame, st: Style) -> str:
+    """What the curves are made of: scale, seeds and epochs actually present."""
+    from a2.config import SCALES
+
+    seeds = sorted({int(s) for s in data["seed"]}) if len(data) else []
+    epochs = int(data["epoch"].max()) if len(data) else 0
+    short = f" ({len(seeds)} of {st.n_seeds} configured)" if len(seeds) < st.n_seeds else ""
+    # a scale that trains some tasks at the paper's epoch size (quick: GridDoorKey15) says which
+    sized = sorted(set(data["task"]) & set(SCALES[st.scale].paper_epoch_tasks)) if st.scale in SCALES else []
+    sized_note = f" ({', '.join(sized)}: the paper's epochs)" if sized else ""
+    return (f"scale {st.scale}{sized_note}, seeds {', '.join(map(str, seeds)) or 'none'}{short}, "
+            f"up to {epochs} epochs")

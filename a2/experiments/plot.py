@@ -1,0 +1,196 @@
+"""Learning-curve plots: one panel (rule plot_panel) or a whole figure (rule plot_figure).
+
+Each variant is a mean line with its band (``curves``), a ``subgoals`` panel draws instead,
+per variant (colour) and subgoal (line style), the mean demonstration-guided success of that
+subgoal. Colours and legend labels come from config/figures.yaml, so a variant looks the same
+everywhere. Reads only the tidy table and the ceiling files, so restyling never retrains;
+``save`` writes the same bytes for the same data, so a redraw leaves committed figures as
+they are.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only: no display on a cluster node or in CI
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
+import pandas as pd  # noqa: E402
+import seaborn as sns  # noqa: E402
+
+from a2.experiments.curves import (Style, band_note, ceiling_label_spot, curve, line_width,  # noqa: E402
+                                   provenance, read_ceiling)
+from a2.experiments.spec import FigureSpec, Panel, load  # noqa: E402
+
+SUBGOAL_STYLES = (("-", "o"), ((0, (5, 2)), "s"), (":", "^"), ("-.", "D"))
+"""Line style and marker of subgoal i (colour = variant)."""
+
+
+def draw_subgoals(ax: Any, spec: FigureSpec, panel: Panel, data: pd.DataFrame, legend_key: str,
+                  st: Style) -> None:
+    """Mean demonstration-guided success of each subgoal, per variant (no band: many lines).
+
+    Colour is the variant and line style the subgoal, so the legend lists each once
+    (variants first, then the subgoals in a neutral grey) instead of every pair.
+    """
+    sub_all = data[data["panel"] == panel.id]
+    n_sub = int(sub_all["subgoal"].max()) + 1 if len(sub_all) else 0
+    names = spec.subgoal_names(panel.task, n_sub)
+    for k, v in enumerate(panel.variants):
+        sub = sub_all[sub_all["variant"] == v.id]
+        text = getattr(v, legend_key)
+        if sub.empty:
+            ax.plot([], [], color=v.color, label=f"{text} (no runs yet)")
+            continue
+        n = sub["seed"].nunique()
+        width = line_width(k, len(panel.variants))
+        ax.plot([], [], color=v.color, linewidth=width,
+                label=f"{text} ({n}/{st.n_seeds} seeds)" if n < st.n_seeds else text)
+        for i in range(n_sub):
+            c = curve(sub[sub["subgoal"] == i], "minmax", st.window, st.n_boot, st.boot_seed)
+            style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
+            ax.plot(c["epoch"], c["mean"], color=v.color, linestyle=style, linewidth=width, marker=marker,
+                    markersize=2.0 + 1.5 * width)
+    for i in range(n_sub):
+        style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
+        ax.plot([], [], color="0.45", linestyle=style, linewidth=1.2, marker=marker, markersize=3.5,
+                label=f"{i + 1}. {names[i]}")
+    ax.set_ylabel("demo-guided success")
+
+
+def _draw_ceiling(ax: Any, level: float, drawn: list[pd.DataFrame]) -> None:
+    """The scripted solver's dashed line, labelled where no curve runs (``ceiling_label_spot``)."""
+    ax.axhline(level, color="0.35", linestyle="--", linewidth=1.0, label="scripted solver")
+    x, ha, va = ceiling_label_spot(drawn, level)
+    ax.annotate(f"solver {level:.2f}", (x, level), xycoords=("axes fraction", "data"),
+                xytext=(2 if ha == "left" else -2, 2 if va == "bottom" else -2),
+                textcoords="offset points", ha=ha, va=va, fontsize=6, color="0.35")
+
+
+def draw_panel(ax: Any, panel: Panel, data: pd.DataFrame, legend_key: str, st: Style,
+               ceiling: dict[str, float], spec: FigureSpec) -> None:
+    """One panel on ``ax``: every variant's mean and band, the solver's line, the frame."""
+    if panel.study == "subgoals":
+        draw_subgoals(ax, spec, panel, data, legend_key, st)
+        frame_axes(ax, panel, data[data["panel"] == panel.id])
+        return
+    sub_all = data[data["panel"] == panel.id]
+    drawn = []
+    for i, v in enumerate(panel.variants):
+        width = line_width(i, len(panel.variants))
+        text = getattr(v, legend_key)
+        sub = sub_all[sub_all["variant"] == v.id]
+        if sub.empty:
+            ax.plot([], [], color=v.color, label=f"{text} (no runs yet)")
+            continue
+        c = curve(sub, st.band, st.window, st.n_boot, st.boot_seed)
+        n = int(c["n"].iloc[0])
+        if n < st.n_seeds:
+            text = f"{text} ({n}/{st.n_seeds} seeds)"
+        sns.lineplot(x=c["epoch"], y=c["mean"], ax=ax, color=v.color, label=text, linewidth=width,
+                     legend=False)
+        ax.fill_between(c["epoch"], c["low"], c["high"], color=v.color, alpha=0.25, linewidth=0)
+        drawn.append(c)
+    if panel.task in ceiling:
+        _draw_ceiling(ax, ceiling[panel.task], drawn)
+    ax.set_ylabel("test success rate")
+    frame_axes(ax, panel, sub_all)
+
+
+def frame_axes(ax: Any, panel: Panel, sub_all: pd.DataFrame) -> None:
+    """Title, x label, limits and integer epoch ticks shared by every kind of panel."""
+    ax.set_title(f"({panel.letter}) {panel.title}", fontsize=9)
+    ax.set_xlabel("epoch")
+    ax.set_ylim(-0.03, 1.05)
+    ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True, min_n_ticks=3))
+    if not sub_all.empty:
+        first, last = int(sub_all["epoch"].min()), int(sub_all["epoch"].max())
+        ax.set_xlim(first, max(last, first + 1))
+        if last - first < 10:  # few epochs: one tick per epoch (the locator would add fractions)
+            ax.set_xticks(range(first, max(last, first + 1) + 1))
+    else:
+        ax.text(0.5, 0.5, "no finished runs", transform=ax.transAxes, ha="center", va="center",
+                color="0.4")
+
+
+def save(fig: Any, out: str | Path) -> None:
+    """Write a figure so that the same data give the same bytes: a PDF's creation date is left
+    out, or every redraw would change the committed figures."""
+    meta = {"CreationDate": None} if str(out).endswith(".pdf") else {}
+    fig.savefig(out, dpi=150, metadata=meta)
+
+
+def plot_panel(spec: FigureSpec, panel_id: str, data: pd.DataFrame, st: Style, ceiling: dict[str, float],
+               outputs: Iterable[str | Path]) -> None:
+    """One panel as its own figure, legend at the right, provenance note underneath."""
+    panel = spec.panel(panel_id)
+    legend_key = spec.figures[panel.figure].get("legend", "label")
+    fig, ax = plt.subplots(figsize=(5.6, 3.2), layout="constrained")
+    draw_panel(ax, panel, data, legend_key, st, ceiling, spec)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5), frameon=False)
+    sub = data[data["panel"] == panel_id]
+    note = f"{provenance(sub, st)}; {band_note(st, panel.study == 'subgoals')}"
+    fig.text(0.01, 0.005, note, fontsize=5.5, color="0.3",
+             ha="left", va="bottom")
+    fig.get_layout_engine().set(h_pad=0.12)
+    for out in outputs:
+        save(fig, out)
+    plt.close(fig)
+
+
+def _row_legend(ax: Any, last_set: tuple[str, ...] | None) -> tuple[str, ...]:
+    """A legend at a row's end wherever the row's variants differ from the row above."""
+    handles, labels = ax.get_legend_handles_labels()
+    row_set = tuple(labels)
+    if row_set != last_set:
+        ax.legend(handles, labels, fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+    return row_set
+
+
+def plot_figure(spec: FigureSpec, fig_id: str, data: pd.DataFrame, st: Style, ceiling: dict[str, float],
+                outputs: Iterable[str | Path]) -> None:
+    """Every panel of a figure on a grid of ``columns`` (figures.yaml), one title for all."""
+    panels = spec.panels_of(fig_id)
+    decl = spec.figures[fig_id]
+    cols = int(decl.get("columns", 3))
+    rows = math.ceil(len(panels) / cols)
+    legend_key = decl.get("legend", "label")
+    fig, axes = plt.subplots(rows, cols, figsize=(3.3 * cols + 1.9, 2.6 * rows + 0.6),
+                             squeeze=False, layout="constrained")
+    last_set = None
+    for i, panel in enumerate(panels):
+        ax = axes[i // cols][i % cols]
+        draw_panel(ax, panel, data, legend_key, st, ceiling, spec)
+        if i % cols:
+            ax.set_ylabel("")
+        if panel.study == "subgoals":  # every panel has its own subgoals: a legend each
+            ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+            continue
+        if (i % cols == cols - 1) or i == len(panels) - 1:
+            last_set = _row_legend(ax, last_set)
+    for j in range(len(panels), rows * cols):
+        axes[j // cols][j % cols].set_visible(False)
+    fig.suptitle(f"{fig_id.replace('fig', 'Fig. ')}: {decl.get('title', '')}\n"
+                 f"({provenance(data, st)}; {band_note(st, fig_id not in spec.curve_figures())})", fontsize=9)
+    for out in outputs:
+        save(fig, out)
+    plt.close(fig)
+
+
+def draw(spec_path: str | Path, table: str | Path, ceilings: Sequence[str | Path], st: Style,
+         panel: str | None, figure: str | None, outputs: Sequence[str | Path]) -> int:
+    """What the plot rules run: the tidy ``table`` of ``panel`` (or of ``figure``) drawn in the
+    project's theme to ``outputs``; returns the rows drawn (for the rule's log)."""
+    sns.set_theme(style="whitegrid", context="paper")
+    spec = load(spec_path)
+    data = pd.read_csv(table)
+    ceiling = read_ceiling(ceilings)
+    if panel is not None:
+        plot_panel(spec, panel, data, st, ceiling, outputs)
+    else:
+        plot_figure(spec, str(figure), data, st, ceiling, outputs)
+    return len(data)

@@ -1,0 +1,30 @@
+"""a2.experiments.cost_report: each finished run's share of its batch measured, every scale estimated."""
+
+import json
+
+import numpy as np
+import pytest
+from synthetic import write_synthetic
+
+from a2.experiments import cost_report as cost
+from a2.experiments.estimates import estimate_core_hours
+
+
+def test_cost_table(tree, spec):
+    runs = write_synthetic(tree, "smoke", [11], epochs=4)
+    done = [(r.task, r.agent, str(tree / r.progress("smoke"))) for r in runs]
+    measured = cost.measured(done, threads=1)
+    assert len(measured) == 51 and np.allclose(measured.seconds, 4 * 1.5)  # last wall_s, batch of 1
+    # a run trained in a batch of 3 is charged a third of the batch's wall time
+    info = tree / runs[0].dir("smoke") / "run.json"
+    info.write_text(json.dumps({"batch": {"size": 3}, "finished": {"peak_rss_mb_per_run": 250.0}}))
+    one = cost.measured(done[:1], threads=1)
+    assert one.seconds.iloc[0] == pytest.approx(2.0) and one.max_rss_mb.iloc[0] == 250.0
+    table = {(t, a, "paper"): {"seconds_per_run": 3600.0} for t, a in {(r.task, r.agent) for r in runs}}
+    df, totals = cost.cost_tables(runs, "smoke", measured, table, 1)
+    assert totals["paper_core_hours_table"] == pytest.approx(51.0)
+    assert np.isnan(totals["quick_core_hours_table"])
+    md = cost.markdown(df, totals, "smoke", True)
+    assert "Projected paper-scale total for these 51 runs: 51 core-hours." in md
+    assert estimate_core_hours(runs, "paper", table) == (pytest.approx(51.0), [])
+    assert estimate_core_hours(runs, "quick", table)[0] is None

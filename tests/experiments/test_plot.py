@@ -1,0 +1,113 @@
+"""a2.experiments.plot: panels, subgoal panels and figures drawn from tidy tables, in files
+that keep their bytes from one redraw to the next."""
+
+import matplotlib.colors as mcolors
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from synthetic import write_synthetic
+
+from a2.experiments import curves, plot
+from a2.experiments.grid import Run
+from a2.experiments.tidy import aggregate_panel
+
+
+def test_partial_mode_annotates_seed_counts(tree, spec, tmp_path):
+    gone = [Run("griddoorkey15", "dqn", "0.75", "none", s) for s in (22, 33)]
+    write_synthetic(tree, "smoke", [11, 22, 33], skip=gone)
+    tidy, missing = aggregate_panel(spec, "fig4a", "smoke", [11, 22, 33], allow_partial=True, root=tree)
+    assert len(missing) == 2
+    assert tidy[tidy.variant == "ad"].seed.unique().tolist() == [11]
+    fig, ax = plt.subplots()
+    st = curves.Style("minmax", 5, 3, 1000, 0, "smoke")
+    plot.draw_panel(ax, spec.panel("fig4a"), tidy, "name", st, {"griddoorkey15": 0.9}, spec)
+    labels = ax.get_legend_handles_labels()[1]
+    plt.close(fig)
+    assert "AD (1/3 seeds)" in labels
+    assert "vanilla" in labels and "ADAE" in labels and "scripted solver" in labels
+    # and the files themselves
+    csv = tmp_path / "p.csv"
+    tidy.to_csv(csv, index=False)
+    out = [tmp_path / "p.pdf", tmp_path / "p.png"]
+    plot.plot_panel(spec, "fig4a", pd.read_csv(csv), curves.Style("bootstrap95", 3, 3, 1000, 0, "smoke"), {}, out)
+    assert all(p.stat().st_size > 1000 for p in out)
+    assert "seeds 11 (1 of 3 configured)" in curves.provenance(tidy[tidy.variant == "ad"], st)
+    assert "epochs)" not in curves.provenance(tidy, st)  # smoke trains no task at the paper's epoch size
+    quick = curves.provenance(tidy, curves.Style("minmax", 5, 3, 1000, 0, "quick"))
+    assert quick.startswith("scale quick (griddoorkey15: the paper's epochs), seeds 11, 22, 33")
+
+
+def test_subgoals_panel_has_one_row_per_subgoal_and_draws_each(tree, spec):
+    run = Run("chestpush", "ddpg", "0.75", "0.3", 11)
+    d = tree / run.dir("early")
+    d.mkdir(parents=True)
+    rows = ["epoch,env_steps,test_success,demo_success_0,demo_success_1,demo_success_2"]
+    rows += [f"{e},{e * 40000},0.0,{0.3 * e:.1f},{0.2 * e:.1f},{0.1 * e:.1f}" for e in (1, 2, 3)]
+    (d / "progress.csv").write_text("\n".join(rows) + "\n")
+    tidy, missing = aggregate_panel(spec, "subgoalsa", "early", [11], allow_partial=True, root=tree)
+    assert len(missing) == 1 and "eta0-taunone" in missing[0]  # vanilla not trained here
+    assert len(tidy) == 3 * 3
+    got = tidy.pivot_table(index="epoch", columns="subgoal", values="success")
+    np.testing.assert_allclose(got.to_numpy(), [[0.3, 0.2, 0.1], [0.6, 0.4, 0.2], [0.9, 0.6, 0.3]])
+    fig, ax = plt.subplots()
+    plot.draw_panel(ax, spec.panel("subgoalsa"), tidy, "name", curves.Style("minmax", 1, 2, 100, 0, "early"), {},
+                    spec)
+    labels = ax.get_legend_handles_labels()[1]
+    plt.close(fig)
+    assert labels[0] == "vanilla (no runs yet)"
+    # one entry per variant (its colour), then one per subgoal (its line style)
+    assert labels[1:] == ["ADAE (1/2 seeds)", "1. door open", "2. behind block", "3. block in chest"]
+    assert len([line for line in ax.get_lines() if len(line.get_xdata())]) == 3  # a curve per subgoal
+    assert "no band" in curves.band_note(curves.Style("minmax", 1, 2, 100, 0, "early"), subgoals=True)
+    # statistics and claims never read a subgoals figure
+    assert "subgoals" not in spec.curve_figures() and spec.curve_figures() == ["fig3", "fig4"]
+
+
+def test_coinciding_subgoal_curves_of_two_variants_stay_visible(tree, spec):
+    # vanilla and ADAE both at 0 on every subgoal (BlockStack's later subgoals): vanilla, drawn
+    # first, must be wider than ADAE on top of it, or its lines vanish under ADAE's
+    rows = ["epoch,env_steps,test_success,demo_success_0,demo_success_1,demo_success_2"]
+    rows += [f"{e},{e * 40000},0.0,0.0,0.0,0.0" for e in (1, 2, 3)]
+    for eta, tau in (("0", "none"), ("0.75", "0.3")):
+        d = tree / Run("chestpush", "ddpg", eta, tau, 11).dir("early")
+        d.mkdir(parents=True)
+        (d / "progress.csv").write_text("\n".join(rows) + "\n")
+    tidy, missing = aggregate_panel(spec, "subgoalsa", "early", [11], allow_partial=False, root=tree)
+    assert missing == []
+    fig, ax = plt.subplots()
+    panel = spec.panel("subgoalsa")
+    plot.draw_panel(ax, panel, tidy, "name", curves.Style("minmax", 1, 1, 100, 0, "early"), {}, spec)
+    plt.close(fig)
+    drawn = [line for line in ax.get_lines() if len(line.get_xdata())]
+    width = {v.id: {line.get_linewidth() for line in drawn
+                    if mcolors.same_color(line.get_color(), v.color)} for v in panel.variants}
+    assert [len(w) for w in width.values()] == [1, 1]  # one width per variant, 3 lines each
+    (w_first,), (w_last,) = width.values()
+    assert w_first > w_last + 1.0
+
+
+def test_a_figure_is_drawn_from_its_table_and_the_ceilings(tree, spec, tmp_path):
+    """What rule plot_figure runs: every panel of Fig. 4 from one tidy CSV, in the project's theme."""
+    write_synthetic(tree, "smoke", [11], epochs=3)
+    table = tmp_path / "fig4.csv"
+    pd.concat([aggregate_panel(spec, p.id, "smoke", [11], False, tree)[0] for p in spec.panels_of("fig4")]
+              ).to_csv(table, index=False)
+    ceilings = sorted((tree / "results/smoke/ceiling").glob("*.json"))
+    out = [tmp_path / "fig4.pdf", tmp_path / "fig4.png"]
+    rows = plot.draw(tree / "config/figures.yaml", table, ceilings, curves.Style("minmax", 1, 1, 10, 0, "smoke"),
+                     None, "fig4", out)
+    assert rows == 9 * 3 * 3 and all(p.stat().st_size > 10_000 for p in out)
+
+
+def test_a_redrawn_figure_has_the_same_bytes(tmp_path):
+    """Committed figures change only when their data or style do (no creation date in PDFs)."""
+    outs = []
+    for name in ("one", "two"):
+        fig, ax = plt.subplots()
+        ax.plot([1, 2, 3], [0.0, 0.5, 1.0])
+        for ext in ("pdf", "png"):
+            plot.save(fig, str(tmp_path / f"{name}.{ext}"))
+        plt.close(fig)
+        outs.append([(tmp_path / f"{name}.{ext}").read_bytes() for ext in ("pdf", "png")])
+    assert outs[0] == outs[1]
+    assert b"/CreationDate" not in outs[0][0]  # what would differ between two redraws

@@ -1,0 +1,87 @@
+"""a2.experiments.tidy: runs as tidy tables; missing and unreadable runs named; each run drawn
+by the test-success rule its run.json names (docs/method.md section 9)."""
+
+import json
+
+import pytest
+from synthetic import write_synthetic
+
+from a2.experiments import tidy as aggregate
+from a2.experiments.grid import Run
+
+
+def test_aggregate_panel_is_tidy_and_complete(tree, spec):
+    write_synthetic(tree, "smoke", [11, 22], epochs=12)
+    tidy, missing = aggregate.aggregate_panel(spec, "fig3a", "smoke", [11, 22], allow_partial=False, root=tree)
+    assert missing == []
+    assert list(tidy.columns) == aggregate.COLUMNS
+    assert set(tidy.variant) == {v.id for v in spec.panel("fig3a").variants}
+    assert len(tidy) == 5 * 2 * 12
+    assert tidy.groupby(["variant", "seed"]).epoch.apply(list).map(lambda e: e == list(range(1, 13))).all()
+    assert tidy.success.between(0, 1).all()
+    assert aggregate.runs_in(tidy) == 5 * 2
+
+
+def test_missing_runs_stop_aggregation_with_a_list(tree, spec):
+    panel = spec.panel("fig4d")
+    gone = [Run("chestpush", "ddpg", "0.75", "0.3", 22), Run("chestpush", "ddpg", "0", "none", 11)]
+    write_synthetic(tree, "smoke", [11, 22], skip=gone)
+    bad = tree / Run("chestpush", "ddpg", "0.75", "none", 11).progress("smoke")
+    bad.write_text("epoch,env_steps\n1,5\n")  # no test_success column
+    with pytest.raises(aggregate.MissingRunsError) as err:
+        aggregate.aggregate_panel(spec, panel.id, "smoke", [11, 22], allow_partial=False, root=tree)
+    text = str(err.value)
+    for run in gone:
+        assert run.progress("smoke") in text
+    assert "unreadable" in text and "allow_partial=true" in text
+    assert len(err.value.missing) == 3
+
+
+def test_runs_of_unequal_length_stop_aggregation_unless_partial(tree, spec):
+    write_synthetic(tree, "smoke", [11, 22], epochs=6)
+    short = Run("griddoorkey15", "dqn", "0.75", "none", 22)
+    text = (tree / short.progress("smoke")).read_text().splitlines()
+    (tree / short.progress("smoke")).write_text("\n".join(text[:4]) + "\n")  # 3 of 6 epochs
+    with pytest.raises(aggregate.MissingRunsError, match="runs shorter than 6 epochs: ad seed 22: 3 epochs"):
+        aggregate.aggregate_panel(spec, "fig4a", "smoke", [11, 22], allow_partial=False, root=tree)
+    tidy, missing = aggregate.aggregate_panel(spec, "fig4a", "smoke", [11, 22], allow_partial=True, root=tree)
+    assert missing == [] and len(tidy) == 5 * 6 + 3
+
+
+def test_a_figure_table_is_its_panels_tables_in_order(tree, spec, tmp_path):
+    write_synthetic(tree, "smoke", [11], epochs=3)
+    paths = []
+    for pid in ("fig4a", "fig4b"):
+        paths.append(tmp_path / f"{pid}.csv")
+        aggregate.aggregate_panel(spec, pid, "smoke", [11], False, tree)[0].to_csv(paths[-1], index=False)
+    empty = tmp_path / "empty.csv"
+    aggregate.concat_panels([]).to_csv(empty, index=False)
+    both = aggregate.concat_panels([paths[0], empty, paths[1]])
+    assert list(both.columns) == aggregate.COLUMNS and both.panel.unique().tolist() == ["fig4a", "fig4b"]
+    assert aggregate.concat_panels([empty]).empty
+
+
+def run_folder(tmp_path, rule):
+    d = tmp_path / (rule or "none")
+    d.mkdir()
+    (d / "progress.csv").write_text(
+        "epoch,env_steps,test_success,demo_success_0,demo_success_1,release_test_success,"
+        "release_demo_success_0,release_demo_success_1\n1,10,0.1,0.2,0.3,0.4,0.5,0.6\n")
+    if rule is not None:
+        (d / "run.json").write_text(json.dumps({"success_rule": rule}))
+    return d / "progress.csv"
+
+
+@pytest.mark.parametrize("rule, final, guided", [(None, 0.1, [0.2, 0.3]), ("last_step", 0.1, [0.2, 0.3]),
+                                                 ("release", 0.4, [0.5, 0.6])])
+def test_a_run_is_drawn_by_the_rule_its_run_json_names(tmp_path, rule, final, guided):
+    path = run_folder(tmp_path, rule)
+    chosen = aggregate.run_success_rule(path)
+    assert chosen == (rule or "last_step")
+    assert aggregate.read_progress(path, rule=chosen)["success"].tolist() == [final]
+    assert aggregate.read_progress(path, subgoals=True, rule=chosen)["success"].tolist() == guided
+
+
+def test_an_unknown_rule_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="unknown success_rule 'best'"):
+        aggregate.run_success_rule(run_folder(tmp_path, "best"))

@@ -1,0 +1,55 @@
+"""docs/results.md quotes the committed claims report (results/paper/claims.md) exactly."""
+
+import re
+
+from conftest import REPO
+
+
+def _rows(md: str) -> dict[str, list[str]]:
+    """Table rows of a claims.md, by their first cell (a check key or a claim id)."""
+    out = {}
+    for line in md.splitlines():
+        if line.startswith("| ") and not line.startswith("|:"):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            out.setdefault(cells[0], cells)
+    return out
+
+
+NUMBER = re.compile(r"(?<![\w.])[+-]?\d+\.\d+")
+
+
+def readme_items(section: str) -> list[str]:
+    """The section's bullets (with their continuation lines) and paragraphs, one string each."""
+    items: list[list[str]] = []
+    for line in section.splitlines():
+        if not line.strip():
+            items.append([])
+        elif line.startswith("- ") or not items or not items[-1]:
+            items.append([line])
+        elif line.startswith("  ") or not items[-1][0].startswith("- "):
+            items[-1].append(line)
+        else:
+            items.append([line])
+    return [" ".join(x) for x in items if x]
+
+
+def test_readme_numbers_equal_the_committed_claims_report():
+    """Every README bullet or paragraph that names a check (`C1.fig4a`) or a claim (`C1`)
+    quotes that row of results/paper/claims.md: each decimal number in it is one of the row's,
+    and the row's verdict is in it."""
+    rows = _rows((REPO / "results/paper/claims.md").read_text())
+    section = (REPO / "docs" / "results.md").read_text().split("## Results so far", 1)[1].split("\n## ", 1)[0]
+    quoted = 0
+    for item in readme_items(section):
+        keys = re.findall(r"`((?:C\d+|F\d+)(?:\.[\w.]+)?)`", item)
+        if not keys:
+            continue
+        assert len(set(keys)) == 1, f"one check per README item: {item}"
+        row = rows[keys[0]]
+        numbers = set(NUMBER.findall(" ".join(row))) | {n.lstrip("+") for n in NUMBER.findall(" ".join(row))}
+        for n in NUMBER.findall(item):
+            assert n in numbers, f"{n} in the README's {keys[0]} item is not in claims.md: {row}"
+        verdict = row[2] if len(row) == 4 else row[9]  # summary row or check row
+        assert verdict in item, (keys[0], verdict)
+        quoted += 1
+    assert quoted >= 20
