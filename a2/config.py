@@ -235,17 +235,6 @@ def loop_config(task: str, scale: str | Scale, eta: float = 0.0, tau: float | No
     return replace(cfg, **overrides) if overrides else cfg
 
 
-def stale_fields(recorded_loop: Any, task: str, scale: str, eta: float, tau: float | None) -> list[str]:
-    """The loop settings in which a finished run (its run.json ``loop``) differs from what
-    ``scale`` gives that variant now; [] when none do or nothing is recorded to compare. A run
-    trained with other budgets (``--epochs``, or before a scale changed) cannot be drawn as a
-    run of the scale: the workflow stops the targets that need it, ``a2 status`` marks it."""
-    if not isinstance(recorded_loop, dict) or scale not in SCALES:
-        return []
-    want = to_dict(loop_config(task, scale, float(eta), None if tau is None else float(tau)))
-    return [k for k in sorted(set(recorded_loop) | set(want)) if recorded_loop.get(k) != want.get(k)]
-
-
 def agent_config(agent: str, **overrides: Any) -> CommonConfig:
     try:
         cls = AGENT_CONFIGS[agent]
@@ -285,6 +274,6 @@ def field_docs(cls: type) -> dict[str, str]:
 
 __all__ = [
     "AGENTS", "AGENT_CONFIGS", "CommonConfig", "DDPGConfig", "DQNConfig", "LoopConfig", "PAPER_EPOCHS",
-    "SACConfig", "SCALES", "Scale", "agent_config", "field_docs", "get_scale", "stale_fields",
+    "SACConfig", "SCALES", "Scale", "agent_config", "field_docs", "get_scale",
     "loop_config", "to_dict",
 ]

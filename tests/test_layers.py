@@ -16,7 +16,7 @@ LAYERS = {
     "experiments": ("a2.experiments",),
     "commands": ("a2.cli", "a2.render", "a2.__main__"),
 }
-MAY_USE = {"base": set(), "core": {"base"}, "envs": {"base"}, "runs": {"base"},
+MAY_USE = {"base": set(), "core": {"base"}, "envs": {"base"}, "runs": {"base", "core", "envs"},
            "experiments": {"base", "core", "envs", "runs"},
            "commands": set(LAYERS) - {"commands", "experiments"}}
 ONLY = {"experiments": {"core": {"a2.config"}, "envs": {"a2.envs"}}}

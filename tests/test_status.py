@@ -117,5 +117,5 @@ def test_a_finished_run_of_other_budgets_is_marked_stale_with_the_fix(tmp_path):
         (folder / "run.json").write_text(json.dumps(info))
     assert inspect(tmp_path / "same").note == ""
     note = inspect(tmp_path / "other").note
-    assert note.startswith("stale: trained with other loop settings than scale smoke has now (differs in epochs)")
+    assert note.startswith("stale: trained with other settings than scale smoke gives now (differs in epochs)")
     assert "delete or move it aside and rerun" in note

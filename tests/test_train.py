@@ -586,19 +586,39 @@ def test_code_digest_tells_two_uncommitted_states_of_one_commit_apart(tmp_path, 
     assert capsys.readouterr().err == ""
 
 
-def test_the_control_period_enters_the_identity_only_when_it_is_not_ours():
-    """--substeps 100 (the release's 0.2 s step) is another run; --substeps 20 is the default run."""
+def test_the_control_period_enters_the_identity_unless_it_is_the_legacy_one():
+    """A robot run's period is part of its identity, except the 20 substeps (0.04 s) that every
+    run had before it was an option, so those runs keep their identity; the default is now the
+    release's 100 (0.2 s), which a run names whether it was asked for or not."""
     import a2.cli.train as train
     from a2.loop import RunSpec
 
     spec = RunSpec(11, 0.75, 0.3)
     ident = {n: records.identity(SimpleNamespace(task="chestpush", agent="ddpg", scale="early", epochs=None,
                                                substeps=n), spec) for n in (None, 20, 100)}
-    assert ident[None] == ident[20] and "task_options" not in ident[None]
-    assert ident[100] == {**ident[None], "task_options": {"n_substeps": 100}}
-    env = train.make_env("chestpush", **records.task_options(SimpleNamespace(substeps=100)))
-    assert env.unwrapped.control_period == pytest.approx(0.2)
-    env.close()
+    assert "task_options" not in ident[20]
+    assert ident[None] == ident[100] == {**ident[20], "task_options": {"n_substeps": 100}}
+    for n, period in ((None, 0.2), (20, 0.04)):
+        env = train.make_env("chestpush", **records.task_options(SimpleNamespace(task="chestpush", substeps=n)))
+        assert env.unwrapped.control_period == pytest.approx(period)
+        env.close()
+    grid = SimpleNamespace(task="griddoorkey15", agent="dqn", scale="quick", epochs=None, substeps=None)
+    assert records.task_options(grid) == {} and "task_options" not in records.identity(grid, spec)
+
+
+def test_the_success_rule_enters_the_identity_of_adaptive_exploration_runs_only():
+    """The rule changes training only through AE's guided rates: a robot ADAE run names the
+    release's rule, a vanilla or AD run (both rules' columns recorded) is the same run under
+    either and names none; the grid's rule is the default and never named."""
+    from a2.loop import RunSpec
+
+    def ident(task, agent, tau):
+        args = SimpleNamespace(task=task, agent=agent, scale="early", epochs=None, substeps=None)
+        return records.identity(args, RunSpec(11, 0.75, tau))
+
+    assert ident("chestpush", "ddpg", 0.3)["success_rule"] == "release"
+    assert "success_rule" not in ident("chestpush", "ddpg", None)
+    assert "success_rule" not in ident("griddoorkey15", "dqn", 0.3)
 
 
 def test_rows_from_older_code_keep_every_newer_column():

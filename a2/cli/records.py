@@ -1,5 +1,6 @@
 """What ``a2 train`` records about a run: its identity (what defines its results, compared on
-every resume) and its ``run.json`` description, both built from the effective settings."""
+every resume; built by ``a2.runs.identity``) and its ``run.json`` description, both from the
+effective settings."""
 
 from __future__ import annotations
 
@@ -8,49 +9,25 @@ import platform
 import sys
 from typing import Any
 
+from a2.runs import identity as run_identity
 from a2.runs.folder import RunFolder
 from a2.runs.progress import WALL_COLUMNS
 from a2.runs.provenance import code_history, versions
 
 
 def task_options(args: argparse.Namespace) -> dict[str, Any]:
-    """Keyword arguments of the task's env that differ from its defaults (``--substeps``)."""
-    n = getattr(args, "substeps", None)
-    if n is None:
-        return {}
-    from a2.envs.robot.base import RobotGoalEnv
-
-    return {} if n == RobotGoalEnv.n_substeps else {"n_substeps": int(n)}
+    """Keyword arguments the run gives its task's env (``--substeps``; ``a2.runs.identity``)."""
+    return run_identity.task_options(args.task, getattr(args, "substeps", None))
 
 
 def run_loop_config(args: argparse.Namespace, spec):
-    from a2.config import loop_config
-
-    over = {} if getattr(args, "epochs", None) is None else {"epochs": int(args.epochs)}
-    return loop_config(args.task, args.scale, spec.eta, spec.tau, **over)
+    return run_identity.run_loop_config(args.task, args.scale, spec.eta, spec.tau, getattr(args, "epochs", None))
 
 
 def identity(args: argparse.Namespace, spec) -> dict[str, Any]:
-    """Everything that defines a run's results (compared on resume); batch-independent."""
-    from a2.config import agent_config, get_scale, to_dict
-    from a2.envs import task_spec
-
-    scale = get_scale(args.scale)
-    # settings added after runs were committed enter only where they differ from their
-    # default, so that those runs keep their identity (and resume and are skipped as before)
-    later = {"task_options": task_options(args), "success_rule": task_spec(args.task).success_rule}
-    later = {k: v for k, v in later.items() if v not in ({}, "last_step")}
-    return {
-        "task": args.task, "agent": args.agent, "eta": spec.eta, "tau": spec.tau,
-        "seed": spec.seed, "scale": args.scale,
-        # the scale's own budgets (the run's effective ones are "loop"); the fields that name
-        # per-task exceptions stay out, so adding one never changes the identity of older runs
-        "scale_budgets": {k: v for k, v in to_dict(scale).items()
-                          if k not in ("epochs", "note", "paper_epoch_tasks")},
-        "loop": to_dict(run_loop_config(args, spec)),
-        "agent_config": to_dict(agent_config(args.agent)),
-        **later,
-    }
+    """The run's identity from ``a2 train``'s flags (``a2.runs.identity.identity``)."""
+    return run_identity.identity(args.task, args.agent, args.scale, spec.seed, spec.eta, spec.tau,
+                                 getattr(args, "epochs", None), getattr(args, "substeps", None))
 
 
 def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, todo,

@@ -3,9 +3,9 @@
 A run folder is a folder holding ``run.partial.json`` (``a2 train`` writes it before the
 first epoch) or, once finished, ``run.json``. Each gets one state:
 
-    finished     progress.csv exists (noted "stale" when it was trained with other loop
-                 settings than its scale has now, e.g. by hand with --epochs: the workflow
-                 will not draw it)
+    finished     progress.csv exists (noted "stale" when it was trained with other settings
+                 than its flags give now, e.g. by hand with --epochs, or a robot run of an
+                 older control period: the workflow will not draw it)
     running      its train.lock is held by a live process (the holder's pid is shown)
     interrupted  no live holder and not finished: rerun its command to resume
                  (from checkpoint.pt, or from the start when no epoch was saved)
@@ -112,18 +112,14 @@ def costs(info: dict[str, Any], done: int, row: dict[str, str] | None) -> tuple[
 
 
 def stale_note(info: dict[str, Any]) -> str:
-    """For a finished run trained with other loop settings than its scale has now: what differs
+    """For a finished run trained with other settings than its flags give now: what differs
     and the fix, as the workflow says it (it will not draw such a run); else ""."""
-    from a2.config import stale_fields
+    from a2.runs.identity import stale_fields
 
-    try:
-        diff = stale_fields(info.get("loop"), str(info["task"]), str(info["scale"]), float(info["eta"]),
-                            None if info.get("tau") is None else float(info["tau"]))
-    except (KeyError, TypeError, ValueError):
-        return ""
+    diff = stale_fields(info)
     if not diff:
         return ""
-    return (f"stale: trained with other loop settings than scale {info['scale']} has now (differs in "
+    return (f"stale: trained with other settings than scale {info['scale']} gives now (differs in "
             f"{', '.join(diff)}); the workflow will not draw it: delete or move it aside and rerun")
 
 

@@ -40,8 +40,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--epochs", type=int, default=None,
                    help="override the scale's number of epochs (short trials and tests)")
     p.add_argument("--substeps", type=int, default=None,
-                   help="robot tasks: physics steps of 2 ms per env step, 20 (default: 0.04 s) or 100 "
-                        "(the 2021 release's 0.2 s); recorded in run.json")
+                   help="robot tasks: physics steps of 2 ms per env step: 100 (default, the 2021 "
+                        "release's 0.2 s) or 20 (0.04 s); recorded in run.json")
     p.add_argument("--keep-checkpoint", action="store_true",
                    help="keep each run's checkpoint.pt after it has finished")
     p.add_argument("--restart", action="store_true",
@@ -104,7 +104,7 @@ def check_substeps(args: argparse.Namespace) -> None:
         raise UsageError(f"--substeps sets the control period of the robot tasks; {args.task} has none, "
                          "leave it out")
     if n < 1:
-        raise UsageError(f"--substeps must be at least 1, got {n} (20: ours, 100: the 2021 release's)")
+        raise UsageError(f"--substeps must be at least 1, got {n} (100: the default, the 2021 release's; 20: 0.04 s)")
 
 
 SEED_MAX = 2**32 - 1

@@ -41,8 +41,10 @@ class TaskSpec:
     subgoals: tuple[str, ...] = ()
     """Short names of the subgoals in order, the last one the final goal (legends, captions)."""
     success_rule: str = "last_step"
-    """Test-success rule whose guided rates feed adaptive exploration (``a2.loop.SUCCESS_RULES``;
-    both rules are recorded in progress.csv either way)."""
+    """Test-success rule of the task (``a2.loop.SUCCESS_RULES``): the one whose guided rates feed
+    adaptive exploration and whose columns the figures read (both rules are recorded in
+    progress.csv either way). The robot tasks follow the 2021 release's: measured on ChestPush,
+    the two differ by up to 0.43 in a guided rate (README, "Differences from the original release")."""
 
 
 GRID_SUBGOALS = ("key", "door", "goal")
@@ -58,14 +60,14 @@ TASKS: dict[str, TaskSpec] = {
                  {"size": 35}, "a2.envs.griddoorkey_solver:GridDoorKeySolver", subgoals=GRID_SUBGOALS),
         TaskSpec("chestpush", "a2/ChestPush-v0", "a2.envs.robot.chest_push:ChestPushEnv",
                  {}, "a2.envs.robot.chest_push:ChestPushSolver", "robot", False,
-                 ("door open", "behind block", "block in chest")),
+                 ("door open", "behind block", "block in chest"), "release"),
         TaskSpec("chestpickandplace", "a2/ChestPickAndPlace-v0",
                  "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceEnv",
                  {}, "a2.envs.robot.chest_pick_and_place:ChestPickAndPlaceSolver", "robot", False,
-                 ("lid open", "block grasped", "above chest", "dropped in")),
+                 ("lid open", "block grasped", "above chest", "dropped in"), "release"),
         TaskSpec("blockstack", "a2/BlockStack-v0", "a2.envs.robot.block_stack:BlockStackEnv",
                  {}, "a2.envs.robot.block_stack:BlockStackSolver", "robot", False,
-                 ("grasp base", "base placed", "grasp top", "stacked")),
+                 ("grasp base", "base placed", "grasp top", "stacked"), "release"),
     ]
 }
 

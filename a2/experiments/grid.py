@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Iterable
 
 from a2.config import SCALES as _SCALES
-from a2.config import stale_fields
+from a2.runs.identity import stale_fields
 from a2.runs.folder import read_info
 from a2.runs.layout import PROGRESS, group_dirname, number, run_relpath, variant_dirname
 
@@ -52,17 +52,17 @@ class Run:
 
 
 def stale_runs(runs: Iterable[Run], scale: str, root: Path = Path(".")) -> list[tuple[Run, list[str]]]:
-    """Finished runs whose run.json records other loop settings than ``scale`` gives now, with
-    the fields that differ (``a2.config.stale_fields``; e.g. a ``quick`` run trained before its
-    budgets changed). The workflow skips finished runs, so these would otherwise be drawn as
-    runs of this scale. Runs whose run.json records no ``loop`` are not judged."""
+    """Finished runs whose run.json records other settings than their flags give now, with the
+    fields that differ (``a2.runs.identity.stale_fields``: e.g. a ``quick`` run trained before
+    its budgets changed, or a robot run of an older control period). The workflow skips
+    finished runs, so these would otherwise be drawn as runs of this scale. Runs whose run.json
+    records too little are not judged."""
     out = []
     for r in runs:
         if not (root / r.progress(scale)).exists():
             continue
         info, _ = read_info(root / r.dir(scale))
-        diff = stale_fields((info or {}).get("loop"), r.task, scale, float(r.eta),
-                            None if r.tau == "none" else float(r.tau))
+        diff = stale_fields(info or {})
         if diff:
             out.append((r, diff))
     return out
@@ -72,7 +72,7 @@ def stale_message(stale: list[tuple[Run, list[str]]], scale: str) -> str:
     """What to say of finished runs that ``stale_runs`` found: which, how they differ, the fix
     (the same advice ``a2 status`` gives for such a run)."""
     dirs = [r.dir(scale) for r, _ in stale]
-    return (f"[a2] error: {len(stale)} finished run(s) of scale={scale} were trained with other loop "
-            f"settings than this scale has now (e.g. {dirs[0]} differs in {', '.join(stale[0][1])}), so "
+    return (f"[a2] error: {len(stale)} finished run(s) of scale={scale} were trained with other "
+            f"settings than this scale gives now (e.g. {dirs[0]} differs in {', '.join(stale[0][1])}), so "
             f"they cannot be drawn as its runs. {STALE_FIX}:\n  rm -r " + " ".join(dirs[:3])
             + (f" ... ({len(dirs)} in all)" if len(dirs) > 3 else ""))

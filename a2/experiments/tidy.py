@@ -4,8 +4,10 @@ Columns: figure, panel, task, agent, variant, name, label, eta, tau, seed, epoch
 subgoal, success. In panels of every study but ``subgoals``, success = test_success (the
 final goal reached without demonstrations) and subgoal is empty. In ``subgoals`` panels there
 is one row per subgoal i with success = demo_success_i (the demonstration-guided test of
-subgoal i). A run whose run.json names ``success_rule: release`` is drawn from its release_*
-columns instead (the 2021 release's test-success rule, docs/method.md section 9).
+subgoal i). A run of a task whose registry entry names ``success_rule = "release"`` (the
+robot tasks) is drawn from its release_* columns instead (the 2021 release's test-success
+rule, docs/method.md section 9); a run that lacks them, trained before both rules were
+recorded, is named as unreadable with the fix (retrain it).
 
 Plots, statistics and claims read only these tables, never a run folder, so restyling a
 figure re-reads no run and a missing or broken run is named here, once.
@@ -20,7 +22,6 @@ import pandas as pd
 
 from a2.experiments.grid import Run, num
 from a2.experiments.spec import FigureSpec, Panel, Variant
-from a2.runs.folder import read_info
 
 COLUMNS = ["figure", "panel", "task", "agent", "variant", "name", "label", "eta", "tau",
            "seed", "epoch", "env_steps", "subgoal", "success"]
@@ -44,14 +45,13 @@ SUCCESS_COLUMNS = {"last_step": ("test_success", "demo_success_"),
 the guided columns that a figure draws for a run whose run.json names that ``success_rule``."""
 
 
-def run_success_rule(path: Path) -> str:
-    """The success rule a run's figures follow: its run.json's ``success_rule`` (runs from
-    before both rules were recorded were scored by ours, ``last_step``)."""
-    info, _ = read_info(Path(path).parent)
-    rule = (info or {}).get("success_rule", "last_step")
-    if rule not in SUCCESS_COLUMNS:
-        raise ValueError(f"{path}: run.json names an unknown success_rule {rule!r}")
-    return rule
+def task_success_rule(task: str) -> str:
+    """The success rule a task's figures follow: its registry entry's (``TaskSpec.success_rule``).
+    Every run can be drawn by it: an adaptive-exploration run's identity names the rule it was
+    trained under, and a run without AE records both rules' columns."""
+    from a2.envs import task_spec
+
+    return task_spec(task).success_rule
 
 
 def read_progress(path: Path, subgoals: bool = False, rule: str = "last_step") -> pd.DataFrame:
@@ -61,7 +61,9 @@ def read_progress(path: Path, subgoals: bool = False, rule: str = "last_step") -
     df = pd.read_csv(path)
     for col in ("epoch", final):
         if col not in df.columns:
-            raise ValueError(f"{path}: no column {col!r} (has {', '.join(df.columns)})")
+            why = (f"; trained before both success rules were recorded, it cannot be drawn by the "
+                   f"{rule} rule its task follows: retrain it") if col.startswith("release_") else ""
+            raise ValueError(f"{path}: no column {col!r} (has {', '.join(df.columns)}){why}")
     if df.empty:
         raise ValueError(f"{path}: no epochs")
     if df["epoch"].astype(int).tolist() != list(range(1, len(df) + 1)):
@@ -111,7 +113,7 @@ def aggregate_panel(spec: FigureSpec, panel_id: str, scale: str, seeds: Iterable
                 missing.append(f"{run.progress(scale)} (not there)")
                 continue
             try:
-                df = read_progress(path, subgoals=panel.study == "subgoals", rule=run_success_rule(path))
+                df = read_progress(path, subgoals=panel.study == "subgoals", rule=task_success_rule(panel.task))
             except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as err:
                 missing.append(f"{run.progress(scale)} (unreadable: {err})")
                 continue

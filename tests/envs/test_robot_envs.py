@@ -250,18 +250,23 @@ def test_solver_succeeds_and_random_does_not(task_env):
     assert sum(run_episode(env, rand, 100 + s).success for s in range(10)) == 0
 
 
-def test_the_commanded_points_lead_is_observed(task_env):
+@pytest.mark.parametrize("task", TASKS)
+def test_the_commanded_points_lead_is_observed(task):
     # the last 3 observation entries are the controller's target minus the gripper position:
-    # 0 at reset, and after pushing one way the target runs ahead of the gripper
-    task, env = task_env
-    obs, _ = env.reset(seed=0)
-    np.testing.assert_allclose(obs["observation"][-3:], 0.0, atol=2e-3)
-    a = np.zeros(env.action_space.shape, np.float32)
-    a[2] = 1.0  # up
-    obs, *_ = env.step(a)
-    u = env.unwrapped
-    np.testing.assert_allclose(obs["observation"][-3:], u._target - u.grip_pos, atol=1e-6)
-    assert obs["observation"][-1] > 0.01  # the target leads upwards
+    # 0 at reset, and after pushing one way the target runs ahead of the gripper (clearly so
+    # at 0.04 s a step; at the default 0.2 s the gripper all but catches up within the step)
+    env = make(task, n_substeps=20)
+    try:
+        obs, _ = env.reset(seed=0)
+        np.testing.assert_allclose(obs["observation"][-3:], 0.0, atol=2e-3)
+        a = np.zeros(env.action_space.shape, np.float32)
+        a[2] = 1.0  # up
+        obs, *_ = env.step(a)
+        u = env.unwrapped
+        np.testing.assert_allclose(obs["observation"][-3:], u._target - u.grip_pos, atol=1e-6)
+        assert obs["observation"][-1] > 0.01  # the target leads upwards
+    finally:
+        env.close()
 
 
 # ---------------------------------------------------------------- the control period
@@ -277,9 +282,12 @@ def test_solver_succeeds_at_the_release_control_period(task):
     assert wins >= 4, f"{task} at 100 substeps: scripted solver won {wins}/5"
 
 
-def test_control_period_defaults_to_ours_and_rejects_nonsense():
+def test_control_period_defaults_to_the_release_and_rejects_nonsense():
     env = make("chestpush")
-    assert env.unwrapped.n_substeps == 20 and env.unwrapped.control_period == pytest.approx(0.04)
+    assert env.unwrapped.n_substeps == 100 and env.unwrapped.control_period == pytest.approx(0.2)
+    env.close()
+    env = make("chestpush", n_substeps=20)
+    assert env.unwrapped.control_period == pytest.approx(0.04)
     env.close()
     with pytest.raises(ValueError, match="n_substeps"):
         make("chestpush", n_substeps=0)

@@ -31,9 +31,11 @@ def write_run(root: Path, scale: str, run: Run, variant: Variant, epochs: int) -
     d = root / run.dir(scale)
     d.mkdir(parents=True, exist_ok=True)
     y = synthetic_curve(variant, run.seed, epochs, run.task)
-    lines = ["epoch,env_steps,grad_steps,wall_s,test_success,demo_success_0,ae_rate_0"]
+    # both success rules' columns, as a2 train writes them (the robot tasks' figures read the release's)
+    lines = ["epoch,env_steps,grad_steps,wall_s,test_success,demo_success_0,ae_rate_0,"
+             "release_test_success,release_demo_success_0"]
     for e in range(1, epochs + 1):
-        lines.append(f"{e},{e * 800},{e * 640},{e * 1.5:.2f},{y[e - 1]:.4f},0.5,0.5")
+        lines.append(f"{e},{e * 800},{e * 640},{e * 1.5:.2f},{y[e - 1]:.4f},0.5,0.5,{y[e - 1]:.4f},0.5")
     (d / "progress.csv").write_text("\n".join(lines) + "\n")
     (d / "run.json").write_text(json.dumps({"task": run.task, "agent": run.agent, "seed": run.seed}))
 

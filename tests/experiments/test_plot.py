@@ -41,8 +41,10 @@ def test_subgoals_panel_has_one_row_per_subgoal_and_draws_each(tree, spec):
     run = Run("chestpush", "ddpg", "0.75", "0.3", 11)
     d = tree / run.dir("early")
     d.mkdir(parents=True)
-    rows = ["epoch,env_steps,test_success,demo_success_0,demo_success_1,demo_success_2"]
-    rows += [f"{e},{e * 40000},0.0,{0.3 * e:.1f},{0.2 * e:.1f},{0.1 * e:.1f}" for e in (1, 2, 3)]
+    # ChestPush follows the release's rule: its release_* columns are drawn, ours are not
+    rows = ["epoch,env_steps,test_success,demo_success_0,demo_success_1,demo_success_2,"
+            "release_test_success,release_demo_success_0,release_demo_success_1,release_demo_success_2"]
+    rows += [f"{e},{e * 40000},0.0,0,0,0,0.0,{0.3 * e:.1f},{0.2 * e:.1f},{0.1 * e:.1f}" for e in (1, 2, 3)]
     (d / "progress.csv").write_text("\n".join(rows) + "\n")
     tidy, missing = aggregate_panel(spec, "subgoalsa", "early", [11], allow_partial=True, root=tree)
     assert len(missing) == 1 and "eta0-taunone" in missing[0]  # vanilla not trained here
@@ -66,7 +68,8 @@ def test_subgoals_panel_has_one_row_per_subgoal_and_draws_each(tree, spec):
 def test_coinciding_subgoal_curves_of_two_variants_stay_visible(tree, spec):
     # vanilla and ADAE both at 0 on every subgoal (BlockStack's later subgoals): vanilla, drawn
     # first, must be wider than ADAE on top of it, or its lines vanish under ADAE's
-    rows = ["epoch,env_steps,test_success,demo_success_0,demo_success_1,demo_success_2"]
+    rows = ["epoch,env_steps,release_test_success,release_demo_success_0,release_demo_success_1,"
+            "release_demo_success_2"]
     rows += [f"{e},{e * 40000},0.0,0.0,0.0,0.0" for e in (1, 2, 3)]
     for eta, tau in (("0", "none"), ("0.75", "0.3")):
         d = tree / Run("chestpush", "ddpg", eta, tau, 11).dir("early")

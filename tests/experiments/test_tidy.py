@@ -1,7 +1,6 @@
 """a2.experiments.tidy: runs as tidy tables; missing and unreadable runs named; each run drawn
-by the test-success rule its run.json names (docs/method.md section 9)."""
+by the test-success rule its task follows (docs/method.md section 9)."""
 
-import json
 
 import pytest
 from synthetic import write_synthetic
@@ -61,27 +60,28 @@ def test_a_figure_table_is_its_panels_tables_in_order(tree, spec, tmp_path):
     assert aggregate.concat_panels([empty]).empty
 
 
-def run_folder(tmp_path, rule):
-    d = tmp_path / (rule or "none")
+def progress_file(tmp_path, both_rules=True):
+    d = tmp_path / "run"
     d.mkdir()
     (d / "progress.csv").write_text(
-        "epoch,env_steps,test_success,demo_success_0,demo_success_1,release_test_success,"
-        "release_demo_success_0,release_demo_success_1\n1,10,0.1,0.2,0.3,0.4,0.5,0.6\n")
-    if rule is not None:
-        (d / "run.json").write_text(json.dumps({"success_rule": rule}))
+        "epoch,env_steps,test_success,demo_success_0,demo_success_1"
+        + (",release_test_success,release_demo_success_0,release_demo_success_1" if both_rules else "")
+        + "\n1,10,0.1,0.2,0.3" + (",0.4,0.5,0.6" if both_rules else "") + "\n")
     return d / "progress.csv"
 
 
-@pytest.mark.parametrize("rule, final, guided", [(None, 0.1, [0.2, 0.3]), ("last_step", 0.1, [0.2, 0.3]),
-                                                 ("release", 0.4, [0.5, 0.6])])
-def test_a_run_is_drawn_by_the_rule_its_run_json_names(tmp_path, rule, final, guided):
-    path = run_folder(tmp_path, rule)
-    chosen = aggregate.run_success_rule(path)
-    assert chosen == (rule or "last_step")
-    assert aggregate.read_progress(path, rule=chosen)["success"].tolist() == [final]
-    assert aggregate.read_progress(path, subgoals=True, rule=chosen)["success"].tolist() == guided
+@pytest.mark.parametrize("task, final, guided", [("griddoorkey15", 0.1, [0.2, 0.3]), ("chestpush", 0.4, [0.5, 0.6])])
+def test_a_run_is_drawn_by_the_rule_its_task_follows(tmp_path, task, final, guided):
+    """The grid follows ours (the goal holds at the last step), the robot tasks the release's."""
+    path = progress_file(tmp_path)
+    rule = aggregate.task_success_rule(task)
+    assert rule == {"griddoorkey15": "last_step", "chestpush": "release"}[task]
+    assert aggregate.read_progress(path, rule=rule)["success"].tolist() == [final]
+    assert aggregate.read_progress(path, subgoals=True, rule=rule)["success"].tolist() == guided
 
 
-def test_an_unknown_rule_is_refused(tmp_path):
-    with pytest.raises(ValueError, match="unknown success_rule 'best'"):
-        aggregate.run_success_rule(run_folder(tmp_path, "best"))
+def test_a_run_without_the_release_columns_cannot_be_drawn_by_the_release_rule(tmp_path):
+    path = progress_file(tmp_path, both_rules=False)
+    assert aggregate.read_progress(path, rule="last_step")["success"].tolist() == [0.1]
+    with pytest.raises(ValueError, match="trained before both success rules were recorded.*retrain it"):
+        aggregate.read_progress(path, rule="release")

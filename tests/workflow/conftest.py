@@ -91,9 +91,10 @@ a = p.parse_args()
 def one(out, eta, tau, seed):
     os.makedirs(out, exist_ok=True)
     h = zlib.crc32(f"{{a.task}}{{a.agent}}{{eta}}{{tau}}{{seed}}".encode()) % 100 / 1000
-    rows = ["epoch,env_steps,grad_steps,wall_s,test_success"]
+    rows = ["epoch,env_steps,grad_steps,wall_s,test_success,release_test_success"]
     for e in range(1, 5):
-        rows.append(f"{{e}},{{100 * e}},{{10 * e}},0.1,{{min(1.0, float(eta) * e / 4 + h):.4f}}")
+        y = min(1.0, float(eta) * e / 4 + h)
+        rows.append(f"{{e}},{{100 * e}},{{10 * e}},0.1,{{y:.4f}},{{y:.4f}}")
     with open(os.path.join(out, "checkpoint.pt"), "w") as fh:
         fh.write("resume state")
     with open(os.path.join(out, "progress.csv"), "w") as fh:

@@ -46,38 +46,18 @@ def test_paper_panel_redraws_from_the_committed_runs_without_training(tmp_path, 
     assert len(tidy) == 1 + len(runs) * epochs  # header + every run (5 seeds per curve) x all its epochs
 
 
-def test_early_robot_runs_redraw_fig4d_without_training(tmp_path, spec):
-    """The committed early-scale ChestPush DDPG runs (paper budgets, first 3 epochs, seeds 11
-    and 22) are complete for fig4d: it plans no training even without allow_partial."""
-    runs = spec.panel_runs(spec.panel("fig4d"), [11, 22])
-    wd = workflow_with_committed(tmp_path, runs, "early", "chestpush")
-    cfg = ("--config", "scale=early", "seeds=[11,22]", "smoothing_window=1")
-    redraw_without_training(wd, "fig4d", *cfg)
-    assert (wd / "figures/early/fig4d.png").stat().st_size > 10_000
-    tidy = (wd / "results/early/tidy/fig4d.csv").read_text().splitlines()
-    assert len(tidy) == 1 + 3 * 2 * 3  # header + 3 variants x 2 seeds x 3 epochs
+def test_the_superseded_early_robot_runs_are_stale_under_todays_settings():
+    """The first robot runs (0.04 s control period, our success rule), kept as a record in
+    results/superseded/: every one of them is judged stale by the rule a2 train, a2 status and
+    the workflow share, so none could be drawn as a run of today's early scale."""
+    import json
 
+    from a2.runs.identity import stale_fields
 
-def test_early_subgoal_panels_redraw_without_training(tmp_path, spec):
-    """Seed 11 of every subgoals panel (ChestPush DDPG and SAC, ChestPickAndPlace and BlockStack
-    DDPG, vanilla and ADAE) is committed at the early scale: the figure plans no training."""
-    panels = spec.panels_of("subgoals")
-    runs = sorted({r for p in panels for r in spec.panel_runs(p, [11])})
-    assert len(runs) == 8
-    wd = workflow_with_committed(tmp_path, runs, "early", sorted({p.task for p in panels}))
-    cfg = ("--config", "scale=early", "seeds=[11]", "smoothing_window=1")
-    redraw_without_training(wd, "subgoals", *cfg)
-    assert (wd / "figures/early/subgoals.png").stat().st_size > 10_000
-
-
-def test_early_sac_runs_redraw_fig4g_without_training(tmp_path, spec):
-    """ChestPush SAC at the early scale has vanilla, AD and ADAE for seed 11 (3 epochs each)."""
-    runs = spec.panel_runs(spec.panel("fig4g"), [11])
-    wd = workflow_with_committed(tmp_path, runs, "early", "chestpush")
-    cfg = ("--config", "scale=early", "seeds=[11]", "smoothing_window=1")
-    redraw_without_training(wd, "fig4g", *cfg)
-    tidy = (wd / "results/early/tidy/fig4g.csv").read_text().splitlines()
-    assert len(tidy) == 1 + 3 * 3  # header + 3 variants x 1 seed x 3 epochs
+    infos = sorted((REPO / "results/superseded/early-25hz-last-step/runs").glob("*/*/seed*/run.json"))
+    assert len(infos) == 13
+    for path in infos:
+        assert "task_options" in stale_fields(json.loads(path.read_text())), path
 
 
 def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path, spec):

@@ -121,7 +121,7 @@ def test_finished_runs_of_older_budgets_stop_the_plan(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE, "fig4a", "--config", "scale=quick", check=False)
     assert proc.returncode != 0
     err = proc.stdout + proc.stderr
-    assert "1 finished run(s) of scale=quick were trained with other loop settings" in err
+    assert "1 finished run(s) of scale=quick were trained with other settings" in err
     assert f"{run.dir('quick')} differs in cycles, grad_steps_per_episode" in err and f"rm -r {run.dir('quick')}" in err
     # only the targets that draw it stop: Fig. 4b's runs are other runs, and it plans as before
     assert "training runs planned" in snakemake(workdir, "-n", *NO_PROFILE, "fig4b", "--config", "scale=quick").stdout

@@ -1,9 +1,11 @@
 """Base env of the robot tasks: a Franka Panda on a table, Cartesian control through IK.
 
 One env step = one IK solve + ``n_substeps`` physics steps of 0.002 s: the control period.
-Ours is 20 substeps (0.04 s, 25 Hz, the period the 2021 release's ``dt`` names); the release
-actually simulated 100 substeps (0.2 s, 5 Hz) per step, and ``n_substeps=100`` builds that
-(README, "Differences from the original release", has the measured effect of both).
+The default is the 2021 release's: 100 substeps (0.2 s, 5 Hz), which its code simulated
+although its ``dt`` named 0.04 s. ``n_substeps=20`` builds that 0.04 s step (25 Hz), this
+artifact's default until early learning was measured at both (README, "Differences from the
+original release": at 5 Hz ChestPush DDPG learns within one epoch what it had not learnt in
+three at 25 Hz).
 Every task's observation ends with the commanded point minus the gripper position (3):
 the controller's target, which accumulates the displacement actions, is then observed.
 The arm is driven by position motors towards the IK solution of
@@ -62,8 +64,9 @@ class RobotGoalEnv(GoalEnvMixin, gym.Env):
 
     # --- physics ------------------------------------------------------------------
     timestep = 0.002
-    n_substeps = 20
-    """Physics steps per env step (default; the constructor's ``n_substeps`` overrides it)."""
+    n_substeps = 100
+    """Physics steps per env step (default, the release's; the constructor's ``n_substeps``
+    overrides it)."""
     action_scale = 0.05
     finger_force = 20.0
     position_gain = 0.1

@@ -1,0 +1,88 @@
+"""A run's identity: everything that defines its results, built from the effective settings.
+
+``a2 train`` records it in run.json and compares it on every resume (a folder holding another
+configuration is refused); the workflow and ``a2 status`` compare a finished run's recorded
+settings with what its flags give now (``stale_fields``), so that a run trained under older
+settings is never drawn as a run of today's. Settings added after runs were committed enter
+only where they differ from what those runs had, so those runs keep their identity.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from a2.config import LoopConfig, agent_config, get_scale, loop_config, to_dict
+
+LEGACY_SUBSTEPS = 20
+"""The control period of every robot run trained before it became an option (0.04 s a step):
+identities name the period only where it differs from this, so those runs keep theirs."""
+
+
+def task_options(task: str, substeps: int | None = None) -> dict[str, Any]:
+    """Keyword arguments a run gives its task's env: a robot task's ``n_substeps``
+    (``substeps``, else the env's default); none for other tasks."""
+    from a2.envs import task_spec
+
+    if task_spec(task).kind != "robot":
+        return {}
+    from a2.envs.robot.base import RobotGoalEnv
+
+    return {"n_substeps": int(RobotGoalEnv.n_substeps if substeps is None else substeps)}
+
+
+def success_rule(task: str, tau: float | None) -> str:
+    """The rule that shapes a run's training: its task's for adaptive exploration (whose guided
+    rates it scores); without AE the run records both rules' columns and is the same run under
+    either, so it names ours."""
+    from a2.envs import task_spec
+
+    return task_spec(task).success_rule if tau is not None else "last_step"
+
+
+def run_loop_config(task: str, scale: str, eta: float, tau: float | None, epochs: int | None = None) -> LoopConfig:
+    over = {} if epochs is None else {"epochs": int(epochs)}
+    return loop_config(task, scale, eta, tau, **over)
+
+
+def identity_task_options(task: str, substeps: int | None = None) -> dict[str, Any]:
+    """``task_options`` as an identity records them: all but the legacy control period."""
+    return {k: v for k, v in task_options(task, substeps).items() if (k, v) != ("n_substeps", LEGACY_SUBSTEPS)}
+
+
+def identity(task: str, agent: str, scale: str, seed: int, eta: float, tau: float | None,
+             epochs: int | None = None, substeps: int | None = None) -> dict[str, Any]:
+    """Everything that defines a run's results (compared on resume); batch-independent."""
+    later = {"task_options": identity_task_options(task, substeps), "success_rule": success_rule(task, tau)}
+    return {
+        "task": task, "agent": agent, "eta": eta, "tau": tau, "seed": seed, "scale": scale,
+        # the scale's own budgets (the run's effective ones are "loop"); the fields that name
+        # per-task exceptions stay out, so adding one never changes the identity of older runs
+        "scale_budgets": {k: v for k, v in to_dict(get_scale(scale)).items()
+                          if k not in ("epochs", "note", "paper_epoch_tasks")},
+        "loop": to_dict(run_loop_config(task, scale, eta, tau, epochs)),
+        "agent_config": to_dict(agent_config(agent)),
+        **{k: v for k, v in later.items() if v not in ({}, "last_step")},
+    }
+
+
+def stale_fields(info: dict[str, Any]) -> list[str]:
+    """What a finished run (its run.json) was trained with that its task, scale and variant no
+    longer give, by name: loop settings (``epochs``, ...) and, where run.json holds its
+    identity, ``task_options`` (the control period) and ``success_rule``; [] when nothing
+    differs or too little is recorded to judge. Such a run cannot be drawn as a run of its
+    scale: the workflow stops the targets that need it, ``a2 status`` marks it."""
+    try:
+        task, scale, eta = str(info["task"]), str(info["scale"]), float(info["eta"])
+        tau = None if info.get("tau") is None else float(info["tau"])
+        want_loop = to_dict(run_loop_config(task, scale, eta, tau))
+    except (KeyError, TypeError, ValueError):
+        return []
+    recorded = info.get("identity") if isinstance(info.get("identity"), dict) else {}
+    loop = recorded.get("loop", info.get("loop"))
+    if not isinstance(loop, dict):
+        return []
+    diff = [k for k in sorted(set(loop) | set(want_loop)) if loop.get(k) != want_loop.get(k)]
+    if recorded:
+        want = {"task_options": identity_task_options(task), "success_rule": success_rule(task, tau)}
+        diff += [k for k, v in want.items() if recorded.get(k, {} if k == "task_options" else "last_step") != v]
+    return diff
