@@ -16,11 +16,15 @@ RUN = "runs/chestpush-ddpg/eta0.75-tau0.3/seed11"
 KEPT = [f"results/{s}/{f}" for s in ("paper", "early")
         for f in (f"{RUN}/progress.csv", f"{RUN}/run.json", "ceiling/chestpush.json", "claims.md", "stats.md")]
 KEPT += ["figures/paper/fig4a.png", "figures/early/fig4d.pdf", "figures/paper/tasks/chestpush_strip.png"]
+SUPERSEDED = "results/superseded/early-25hz-last-step"
+KEPT += [f"{SUPERSEDED}/{RUN}/progress.csv", f"{SUPERSEDED}/{RUN}/run.json", f"{SUPERSEDED}/ceiling/chestpush.json",
+         f"{SUPERSEDED}/README.md", "figures/superseded/early-25hz-last-step/fig4d.png"]
 IGNORED = [f"results/{s}/{f}" for s in ("paper", "early")
            for f in (f"{RUN}/checkpoint.pt", f"{RUN}/progress.partial.csv", f"{RUN}/train.lock",
                      f"{RUN}/checkpoint.broken-20261214T000000Z.pt", "logs/train/x.log", "tidy/fig4a.csv",
                      "fig4.csv", "claims.html")]
-IGNORED += ["results/quick/runs/x/progress.csv", "results/smoke/claims.md", "figures/quick/fig4a.png",
+IGNORED += [f"{SUPERSEDED}/{RUN}/checkpoint.pt", f"{SUPERSEDED}/logs/train/x.log",
+            "results/quick/runs/x/progress.csv", "results/smoke/claims.md", "figures/quick/fig4a.png",
             "figures/paper/tasks/chestpush_step09.png",
             # the README's examples: a2 train --out runs/..., snakemake --report report.html
             "runs/gdk15/seed11/progress.csv", "runs/cp/eta0-taunone/seed11/run.json", "report.html"]
