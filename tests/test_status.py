@@ -119,3 +119,19 @@ def test_a_finished_run_of_other_budgets_is_marked_stale_with_the_fix(tmp_path):
     note = inspect(tmp_path / "other").note
     assert note.startswith("stale: trained with other settings than scale smoke gives now (differs in epochs)")
     assert "delete or move it aside and rerun" in note
+
+
+def test_an_interrupted_run_of_replaced_settings_is_not_offered_for_resumption(tmp_path):
+    """A robot run interrupted under the legacy 0.04 s step: a2 train would refuse to resume
+    it, so a2 status says so instead of "rerun its command to resume"."""
+    from a2.cli.status import inspect
+    from a2.runs.identity import identity
+
+    folder = make_run(tmp_path / "old", rows=1, checkpoint=zip_bytes(tmp_path))
+    ident = identity("chestpush", "ddpg", "early", 11, 0.0, None, substeps=20)
+    info = {"task": "chestpush", "agent": "ddpg", "scale": "early", "eta": 0.0, "tau": None, "seed": 11,
+            "epochs": 3, "identity": ident, "loop": ident["loop"], "threads": 1, "batch": {"size": 1}}
+    (folder / "run.partial.json").write_text(json.dumps(info))
+    status = inspect(folder)
+    assert status.state == "interrupted" and "differs in task_options" in status.note
+    assert "a2 train will not resume it" in status.note and "rerun its command to resume" not in status.note

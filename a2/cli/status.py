@@ -141,6 +141,8 @@ def inspect(folder: Path) -> RunStatus:
             state, note = "running", f"pid {holder}"
         elif problem is not None:
             state, note = "broken", problem
+        elif stale_note(info):  # a2 train would refuse to resume it
+            state, note = "interrupted", stale_note(info).replace("the workflow will not draw it", "a2 train will not resume it")
         else:
             state = "interrupted"
             note = "rerun its command to resume" if ckpt.exists() else "no epoch saved; rerun its command"

@@ -60,7 +60,8 @@ progress.csv columns (one row per epoch, N = number of subgoals, i = 0..N-1):
     release_test_success, release_demo_success_i
                      the same tests scored by the 2021 release's rule: the goal held on at least
                      1 (DQN) or 3 (DDPG, SAC; 4 in guided tests) steps of the episode
-                     (docs/method.md section 9); run.json's success_rule names the rule AE used
+                     (docs/method.md section 9); run.json's success_rule names the task's rule:
+                     the one AE reads (when on) and the figures draw
 """
 
 from __future__ import annotations

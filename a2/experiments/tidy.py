@@ -42,7 +42,7 @@ class MissingRunsError(RuntimeError):
 SUCCESS_COLUMNS = {"last_step": ("test_success", "demo_success_"),
                    "release": ("release_test_success", "release_demo_success_")}
 """Per test-success rule (docs/method.md section 9): the final-goal column and the prefix of
-the guided columns that a figure draws for a run whose run.json names that ``success_rule``."""
+the guided columns that a figure draws for a run of a task that follows that rule."""
 
 
 def task_success_rule(task: str) -> str:

@@ -31,9 +31,9 @@ def task_options(task: str, substeps: int | None = None) -> dict[str, Any]:
 
 
 def success_rule(task: str, tau: float | None) -> str:
-    """The rule that shapes a run's training: its task's for adaptive exploration (whose guided
-    rates it scores); without AE the run records both rules' columns and is the same run under
-    either, so it names ours."""
+    """The rule an identity names: the task's for an adaptive-exploration run (whose guided
+    rates it scores, so it shapes training); ``last_step``, which identities leave out, for a
+    run without AE, which records both rules' columns and is the same run under either."""
     from a2.envs import task_spec
 
     return task_spec(task).success_rule if tau is not None else "last_step"
@@ -66,23 +66,34 @@ def identity(task: str, agent: str, scale: str, seed: int, eta: float, tau: floa
 
 
 def stale_fields(info: dict[str, Any]) -> list[str]:
-    """What a finished run (its run.json) was trained with that its task, scale and variant no
-    longer give, by name: loop settings (``epochs``, ...) and, where run.json holds its
-    identity, ``task_options`` (the control period) and ``success_rule``; [] when nothing
-    differs or too little is recorded to judge. Such a run cannot be drawn as a run of its
-    scale: the workflow stops the targets that need it, ``a2 status`` marks it."""
+    """What a run (its run.json or run.partial.json) was trained with that its flags no longer
+    give, by name: the identity's top-level entries that differ (``task_options`` for the
+    control period, ``success_rule``, ``agent_config``, ...), with ``loop`` spelt out by its
+    fields (``epochs``, ...); [] when nothing differs or too little is recorded to judge. A
+    robot run whose run.json holds no identity cannot be judged: it predates the control
+    period's record, so ``["identity"]``. Such a run cannot be drawn as a run of its scale
+    (the workflow stops the targets that need it) nor resumed (``a2 train`` refuses it), and
+    ``a2 status`` marks it."""
     try:
-        task, scale, eta = str(info["task"]), str(info["scale"]), float(info["eta"])
-        tau = None if info.get("tau") is None else float(info["tau"])
+        task, agent, scale = str(info["task"]), str(info.get("agent", "")), str(info["scale"])
+        eta, tau = float(info["eta"]), None if info.get("tau") is None else float(info["tau"])
+        seed = int(info.get("seed", 0))
         want_loop = to_dict(run_loop_config(task, scale, eta, tau))
+        want = identity(task, agent, scale, seed, eta, tau) if agent else {}
     except (KeyError, TypeError, ValueError):
         return []
-    recorded = info.get("identity") if isinstance(info.get("identity"), dict) else {}
-    loop = recorded.get("loop", info.get("loop"))
-    if not isinstance(loop, dict):
-        return []
-    diff = [k for k in sorted(set(loop) | set(want_loop)) if loop.get(k) != want_loop.get(k)]
-    if recorded:
-        want = {"task_options": identity_task_options(task), "success_rule": success_rule(task, tau)}
-        diff += [k for k, v in want.items() if recorded.get(k, {} if k == "task_options" else "last_step") != v]
+    recorded = info.get("identity") if isinstance(info.get("identity"), dict) else None
+    if recorded is None or not agent:
+        from a2.envs import task_spec
+
+        if recorded is None and agent and task_spec(task).kind == "robot":
+            return ["identity"]
+        loop = info.get("loop")
+        return _loop_diff(loop, want_loop) if isinstance(loop, dict) else []
+    diff = _loop_diff(recorded.get("loop") or {}, want_loop)
+    diff += [k for k in sorted(set(recorded) | set(want)) if k != "loop" and recorded.get(k) != want.get(k)]
     return diff
+
+
+def _loop_diff(loop: dict[str, Any], want: dict[str, Any]) -> list[str]:
+    return [k for k in sorted(set(loop) | set(want)) if loop.get(k) != want.get(k)]

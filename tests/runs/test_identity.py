@@ -8,7 +8,7 @@ def info_of(task, agent, eta, tau, **identity_changes):
     """A finished run's run.json as today's code would write it, with ``identity_changes``."""
     ident = {**identity(task, agent, "early", 11, eta, tau), **identity_changes}
     ident = {k: v for k, v in ident.items() if v is not None}
-    return {"task": task, "agent": agent, "scale": "early", "eta": eta, "tau": tau, "identity": ident,
+    return {"task": task, "agent": agent, "scale": "early", "eta": eta, "tau": tau, "seed": 11, "identity": ident,
             "loop": ident["loop"]}
 
 
@@ -38,3 +38,18 @@ def test_other_budgets_are_named_by_their_loop_field():
 
 def test_a_run_json_with_too_little_to_judge_is_not_called_stale():
     assert stale_fields({}) == [] and stale_fields({"task": "chestpush", "scale": "early", "eta": 0.0}) == []
+
+
+def test_a_robot_run_json_without_an_identity_cannot_be_judged_and_says_so():
+    info = info_of("chestpush", "ddpg", 0.75, None)
+    del info["identity"]
+    assert stale_fields(info) == ["identity"]
+    grid = info_of("griddoorkey25", "dqn", 0.75, 0.3)
+    del grid["identity"]
+    assert stale_fields(grid) == []  # judged by its loop, as before identities were recorded
+
+
+def test_another_agent_config_is_named():
+    info = info_of("chestpush", "ddpg", 0.0, None)
+    info["identity"]["agent_config"] = {**info["identity"]["agent_config"], "lr": 0.5}
+    assert stale_fields(info) == ["agent_config"]

@@ -54,10 +54,18 @@ def test_the_superseded_early_robot_runs_are_stale_under_todays_settings():
 
     from a2.runs.identity import stale_fields
 
+    from a2.runs.identity import identity
+
     infos = sorted((REPO / "results/superseded/early-25hz-last-step/runs").glob("*/*/seed*/run.json"))
     assert len(infos) == 13
     for path in infos:
-        assert "task_options" in stale_fields(json.loads(path.read_text())), path
+        info = json.loads(path.read_text())
+        tau = info["tau"]
+        assert stale_fields(info) == (["success_rule", "task_options"] if tau is not None else ["task_options"]), path
+        # what they were: today's code at --substeps 20 gives the very identity of the runs
+        # without AE; the ADAE runs differ in nothing but the rule their AE read
+        then = identity(info["task"], info["agent"], info["scale"], info["seed"], info["eta"], tau, substeps=20)
+        assert {k: v for k, v in then.items() if k != "success_rule"} == info["identity"], path
 
 
 def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path, spec):
