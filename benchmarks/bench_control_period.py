@@ -1,4 +1,4 @@
-"""The robot tasks' control period: ours (20 substeps, 0.04 s) against the 2021 release's (100, 0.2 s).
+"""The robot tasks' control period: 20 substeps (0.04 s, this artifact's first) against 100 (0.2 s, the 2021 release's and today's default).
 
 For each robot task and each substep count it runs the scripted solver for ``--episodes``
 seeded episodes (seeds 0, 1, ...) within T and prints: the solver's success share (the

@@ -1,7 +1,7 @@
 """Cost and solvability of the robot tasks.
 
 Per task it prints: our env step time, the floor (the same scene driven by the bare minimum a
-step needs: 20 raw ``stepSimulation`` calls plus one ``calculateInverseKinematics`` call),
+step needs: ``n_substeps`` raw ``stepSimulation`` calls (100 by default) plus one ``calculateInverseKinematics`` call),
 their ratio (budget: <= 1.25), the reset cost, and the final-goal success share of the
 scripted solver and of uniform random actions over 100 seeded episodes each.
 
@@ -39,12 +39,12 @@ def step_cost(env, steps: int, rng: np.random.Generator) -> tuple[float, list]:
 
 
 def floor_cost(env, targets: list) -> float:
-    """Seconds per step of the bare simulation of the same scene: one IK solve + 20 substeps.
+    """Seconds per step of the bare simulation of the same scene: one IK solve + ``n_substeps`` substeps.
 
     Replays the IK targets that ``step_cost`` produced, from the same resets, so the arm makes
     the very same motion (pybullet is deterministic), the IK works as hard and the physics sees
     the same contacts. Per step: the IK call, one motor call for the arm (the finger motor call
-    as well on grasping tasks) and the 20 ``stepSimulation`` calls; nothing is read back and no
+    as well on grasping tasks) and the ``n_substeps`` ``stepSimulation`` calls; nothing is read back and no
     observation is built.
     """
     import pybullet as p

@@ -1,8 +1,8 @@
 """Early learning at two control periods, side by side (the fidelity measurement of the
 robot step, README "Differences from the original release").
 
-Give two run roots trained with the same flags except ``--substeps`` (e.g. 20, ours, and
-100, the 2021 release's), each holding ``eta<E>-tau<T>/seed<N>/`` run folders (``a2 train
+Give two run roots trained with the same flags except ``--substeps`` (e.g. 20, this artifact's
+first, and 100, the 2021 release's and today's default), each holding ``eta<E>-tau<T>/seed<N>/`` run folders (``a2 train
 --run``). For every run in both (their identities must agree but for the task options),
 per epoch: the final-goal test rate and each guided rate by both success rules (ours /
 the release's), and the wall time of that epoch (``wall_s`` is cumulative, and in a batch
