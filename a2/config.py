@@ -207,7 +207,7 @@ SCALES: dict[str, Scale] = {
          "chestpush": 2, "chestpickandplace": 2, "blockstack": 2},
         cycles=1, episodes_per_cycle=16, grad_steps_per_episode=8, test_episodes=4,
         default_epochs=2, paper_epoch_tasks=("griddoorkey15",),
-        note="under an hour on 2 cores (48 min measured): GridDoorKey15 (Fig. 4a) trains the paper's first 12 epochs, where "
+        note="about 1.5 h on 2 cores (estimated at the 0.2 s robot step; 48 min measured at 0.04 s): GridDoorKey15 (Fig. 4a) trains the paper's first 12 epochs, where "
              "AD and ADAE part from vanilla; every other run is a pipeline check at a tiny budget "
              "(J=16 kept so eta means the same) and learns nothing.",
     ),

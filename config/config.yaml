@@ -2,7 +2,7 @@
 # Override any key on the command line, e.g.  snakemake -j2 --config scale=quick
 
 # Training budget: paper (the paper's budgets, docs/method.md section 6; cluster-sized), early (paper
-# budgets per epoch, only the first 2-3 epochs: early learning of the robot tasks), quick (an hour on 2 cores:
+# budgets per epoch, only the first 2-3 epochs: early learning of the robot tasks), quick (about 1.5 h on 2 cores:
 # Fig. 4a's GridDoorKey15 runs train the paper's first 12 epochs and learn; every other run is a
 # pipeline check at a tiny budget), smoke (CI: minutes). Results go to results/<scale>/, figures to figures/<scale>/.
 scale: paper

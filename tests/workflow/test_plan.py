@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
+from pathlib import Path
 
 import pytest
 
@@ -21,6 +23,10 @@ ESTIMATE = re.compile(r"batch_speedup\.csv: ([\d,.]+) core-hours, about ([\d,.]+
 # add up to 5,610 core-seconds, the whole DAG took 2,860 s of wall time.
 QUICK_TRAIN_CORE_S = 5610
 QUICK_WALL_S = 2860
+# That DAG ran when the robot step was 0.04 s: the estimate is checked with the cost table
+# of that time (its robot rows; today's, at 0.2 s, are about 4x dearer for quick's tiny
+# robot runs, and the quick DAG is still to be measured again).
+COST_TABLE_THEN = Path(__file__).parent / "data" / "cost_table_when_quick_was_measured.csv"
 
 
 def _estimate(stdout: str) -> tuple[float, float]:
@@ -35,6 +41,7 @@ def _estimate(stdout: str) -> tuple[float, float]:
 def test_quick_estimate_is_within_30_percent_of_the_measured_quick_dag(workdir):
     """Batches costed with config/batch_speedup.csv land near what the quick DAG measured;
     the solo-run estimate (one run per job: batch=none) was 2.3 times too high."""
+    shutil.copy2(COST_TABLE_THEN, workdir / "config" / "cost_table.csv")
     proc = snakemake(workdir, "-n", "-j2", *NO_PROFILE, "--config", "scale=quick")
     assert "255 training runs planned by this invocation, in 51 train job(s)" in proc.stdout
     core_hours, wall_hours = _estimate(proc.stdout)

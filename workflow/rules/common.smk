@@ -126,7 +126,7 @@ def _announce():
     if SCALE == "paper" and runs:
         msg.append("[a2] paper scale is cluster-sized. Committed paper runs redraw without training "
                    "(README, \"Results so far\"); for a first look on a laptop "
-                   "(about an hour on 2 cores; Fig. 4a learns, the rest checks the pipeline):  "
+                   "(about 1.5 h on 2 cores; Fig. 4a learns, the rest checks the pipeline):  "
                    "snakemake -j2 --config scale=quick")
     # the stream Snakemake itself uses: stdout for a dry run's job list, stderr for a real run
     print("\n".join(msg), file=sys.stdout if workflow.dryrun else sys.stderr, flush=True)
