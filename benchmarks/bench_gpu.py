@@ -87,11 +87,10 @@ import torch
 from gymnasium import spaces
 
 from a2.agents import Agent, make_agent
-from a2.config import agent_config, loop_config
+from a2.config import AGENTS, agent_config, loop_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CPU_WORK = ROOT / "benchmarks" / "cpu_work.csv"
-AGENTS = ("dqn", "ddpg", "sac")
 PAIRS = (("griddoorkey15", "dqn"), ("griddoorkey25", "dqn"), ("griddoorkey35", "dqn"),
          ("chestpush", "ddpg"), ("chestpush", "sac"), ("chestpickandplace", "ddpg"),
          ("chestpickandplace", "sac"), ("blockstack", "ddpg"), ("blockstack", "sac"))
