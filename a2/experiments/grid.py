@@ -62,7 +62,10 @@ def stale_runs(runs: Iterable[Run], scale: str, root: Path = Path(".")) -> list[
         if not (root / r.progress(scale)).exists():
             continue
         info, _ = read_info(root / r.dir(scale))
-        diff = stale_fields(info or {})
+        # judged as the run its folder says it is (run.json may predate some of these fields)
+        where = {"task": r.task, "agent": r.agent, "scale": scale, "eta": float(r.eta),
+                 "tau": None if r.tau == "none" else float(r.tau), "seed": int(r.seed)}
+        diff = stale_fields({**(info or {}), **where})
         if diff:
             out.append((r, diff))
     return out
