@@ -3,6 +3,7 @@ quiet pybullet (its start-up banner never reaches a log)."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -43,6 +44,11 @@ def test_robot_commands_print_no_pybullet_banner(tmp_path):
     text = proc.stdout + proc.stderr
     assert "argv[0]=" not in text and "pybullet build time" not in text, text
     assert proc.stdout.startswith("chestpush: solver ")
+    # scored by the task's rule, the release's, with ours beside it and the control period recorded
+    got = json.loads((tmp_path / "c.json").read_text())
+    assert (got["success_rule"], got["release_min_hold"], got["n_substeps"]) == ("release", 3, 100)
+    assert {"solver_success_last_step", "random_success_last_step"} <= set(got)
+    assert "by the release rule" in proc.stdout and "at 100 substeps" in proc.stdout
 
 
 def test_banner_filter_keeps_everything_else(capfd):

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from a2.cli import main
-from a2.cli.status import find_runs, inspect
+from a2.cli.status import find_runs, inspect, table
 
 HEADER = "epoch,env_steps,grad_steps,wall_s,test_success\n"
 
@@ -77,12 +77,31 @@ def test_cli_table_and_totals(tree, capsys):
     assert main(["status", str(tree)]) == 0
     out = capsys.readouterr().out
     lines = out.splitlines()
-    assert lines[0].split()[:4] == ["run", "state", "epoch", "test_success"]
+    assert lines[0].split()[:5] == ["run", "state", "epoch", "test", "(rule)"]
     row = next(line for line in lines if line.startswith("quick/runs/a/seed2"))
-    assert row.split()[:6] == ["quick/runs/a/seed2", "interrupted", "4/10", "0.40", "0.20", "0.30"]
+    assert row.split()[:8] == ["quick/runs/a/seed2", "interrupted", "4/10", "0.40", "(last-step", "rule)",
+                               "0.20", "0.30"]
     assert "5 runs under" in out and "1 finished, 0 running, 2 interrupted, 2 broken" in out
     # spent: 0.5 + 0.2 + 0.15 + 0.1; left: 0.3 + 0.35 + 0.4 (broken runs are still timed)
     assert "core-hours: 0.95 spent, about 1.05 left (not counting 1 run(s)" in out
+
+
+@pytest.mark.parametrize("task, header, row, shown", [
+    ("chestpush", "test_success,release_test_success", "0.2,0.7", (0.7, "release")),  # the robot's rule
+    ("griddoorkey15", "test_success,release_test_success", "0.2,0.7", (0.2, "last_step")),  # the grid's
+    ("chestpush", "test_success", "0.2", (0.2, "last_step")),  # no release column: ours, named so
+    ("chestpush", "test_success,release_test_success", "0.2,", (0.2, "last_step")),
+    ("nosuchtask", "test_success,release_test_success", "0.2,0.7", (0.2, "last_step")),
+])
+def test_the_success_shown_is_the_tasks_rule(tmp_path, task, header, row, shown):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "run.json").write_text(json.dumps({"task": task, "epochs": 1, "threads": 1, "batch": {"size": 1}}))
+    (folder / "progress.csv").write_text(f"epoch,wall_s,{header}\n1,3600,{row}\n")
+    got = inspect(folder)
+    assert (got.success, got.rule) == shown
+    words = {"release": "(release rule)", "last_step": "(last-step rule)"}[shown[1]]
+    assert f"{shown[0]:.2f} {words}" in table([got], tmp_path)
 
 
 def test_missing_folder_and_empty_tree(tmp_path, capsys):

@@ -465,6 +465,36 @@ def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
 
 
 
+def test_epoch_lines_name_the_rule_of_the_numbers_they_print():
+    from a2.cli.progress_lines import test_words
+
+    rows = [{"test_success": 0.2, "release_test_success": 0.734}, {"test_success": 0.0, "release_test_success": 0.5}]
+    assert test_words(rows, "release") == "release_test_success=[0.73 0.50] (release rule)"
+    assert test_words(rows, "last_step") == "test_success=[0.20 0.00] (last-step rule)"
+
+
+def test_a_release_task_prints_and_shows_its_release_column(tmp_path, monkeypatch, capsys):
+    """a2 train's epoch lines and a2 status give a release task's test success by its own rule."""
+    import dataclasses
+
+    from a2.envs import TASKS
+
+    out = tmp_path / "r"
+    flags = ["--task", "pointreach", "--agent", "ddpg", "--scale", "smoke", "--eta", "0.5", "--seed", "3"]
+    assert main(["train", *flags, "--out", str(out)]) == 0
+    first = capsys.readouterr().out
+    assert "epoch 1/" in first and "test_success=[" in first and "(last-step rule)" in first
+    monkeypatch.setitem(TASKS, "pointreach", dataclasses.replace(TASKS["pointreach"], success_rule="release"))
+    assert main(["train", *flags, "--out", str(out / "release")]) == 0
+    text = capsys.readouterr().out
+    rows = read(out / "release" / "progress.csv")
+    wanted = [f"release_test_success=[{float(r['release_test_success']):.2f}] (release rule)" for r in rows]
+    assert [line.split(" ", 2)[2].split(" env_steps")[0] for line in text.splitlines()
+            if line.startswith("epoch ")] == wanted
+    assert main(["status", str(out / "release")]) == 0
+    assert f"{float(rows[-1]['release_test_success']):.2f} (release rule)" in capsys.readouterr().out
+
+
 def test_run_json_tells_which_commit_trained_which_epochs(tmp_path, monkeypatch, capsys):
     """A run resumed under another commit says so in run.json: each commit with its first epoch
     and the digest of the code on disk (here the same code, so the resume does not warn)."""

@@ -1,15 +1,17 @@
 """What ``a2 train`` prints while it trains: a first line at once, saying what trains, then a
-line per epoch, and inside one at most a line a minute."""
+line per epoch (its test success by the task's rule, named), and inside one at most a line a
+minute."""
 
 from __future__ import annotations
 
 import argparse
 import time
-from typing import Callable
+from typing import Any, Callable
 
 from a2.cli.records import run_loop_config
 from a2.runs.folder import RunFolder
 from a2.runs.layout import number
+from a2.runs.progress import RULE_WORDS, SUCCESS_COLUMNS
 
 
 def first_line(args: argparse.Namespace, todo: list[RunFolder]) -> str:
@@ -26,6 +28,15 @@ def first_line(args: argparse.Namespace, todo: list[RunFolder]) -> str:
         line += (f"; a solo run's epoch took about {solo:.0f} s on the development machine "
                  "(config/cost_table.csv), a batch less per run")
     return line
+
+
+def test_words(rows: list[dict[str, Any]], rule: str) -> str:
+    """An epoch's test success of every run of the batch by ``rule`` (the task's, the one its
+    figures draw), named by its progress.csv column and in words, e.g.
+    ``release_test_success=[0.73 0.50] (release rule)``."""
+    column = SUCCESS_COLUMNS[rule][0]
+    rates = " ".join(f"{row[column]:.2f}" for row in rows)
+    return f"{column}=[{rates}] ({RULE_WORDS[rule]})"
 
 
 def solo_epoch_seconds(task: str, agent: str, scale: str) -> float | None:

@@ -11,7 +11,9 @@ first epoch) or, once finished, ``run.json``. Each gets one state:
                  (from checkpoint.pt, or from the start when no epoch was saved)
     broken       run(.partial).json or checkpoint.pt cannot be read (``a2 train --restart`` for the latter)
 
-plus the epoch reached (of the run's ``epochs``), the last ``test_success``, the core-hours
+plus the epoch reached (of the run's ``epochs``), the last test success by the task's rule
+(``release_test_success`` on the robot tasks, ``test_success`` on the grid; the rule is named
+beside it, and a run without the release's column shows ours, named so), the core-hours
 spent (``wall_s`` x threads / batch size: a batch shares its process between its runs) and an
 estimate of the core-hours left (the run's own rate per epoch x epochs left). Nothing is
 written and no lock is taken for longer than a probe; the command never needs torch.
@@ -31,6 +33,7 @@ from typing import Any
 
 from a2.runs.folder import read_info
 from a2.runs.layout import CHECKPOINT, LOCK_NAME, PROGRESS, PROGRESS_PARTIAL, RUN_JSON, RUN_PARTIAL_JSON
+from a2.runs.progress import RULE_WORDS
 
 STATES = ("finished", "running", "interrupted", "broken")
 
@@ -47,6 +50,8 @@ class RunStatus:
     epoch: int | None = None
     epochs: int | None = None
     success: float | None = None
+    rule: str = "last_step"
+    """The rule ``success`` was scored by."""
     spent_h: float | None = None
     left_h: float | None = None
     note: str = ""
@@ -149,13 +154,22 @@ def inspect(folder: Path) -> RunStatus:
     spent, left = costs(info, done, row)
     if state == "finished":
         left = 0.0
-    success = None
-    if row and row.get("test_success") not in (None, ""):
+    success, rule = last_success(info, row)
+    return RunStatus(folder, state, done, epochs, success, rule, spent, left, note)
+
+
+def last_success(info: dict[str, Any], row: dict[str, str] | None) -> tuple[float | None, str]:
+    """The last row's test success by the run's task's rule, and that rule; by ours where the
+    row has no value in the rule's column (a run from before the release's was recorded)."""
+    from a2.runs.progress import task_test_column
+
+    column, rule = task_test_column(str(info.get("task", "")))
+    for col, r in ((column, rule), ("test_success", "last_step")):
         try:
-            success = float(row["test_success"])
-        except ValueError:
-            pass
-    return RunStatus(folder, state, done, epochs, success, spent, left, note)
+            return float((row or {})[col]), r
+        except (TypeError, KeyError, ValueError):  # no row, no such column, or an empty cell
+            continue
+    return None, rule
 
 
 def find_runs(root: Path) -> list[Path]:
@@ -174,12 +188,12 @@ def hours(x: float | None) -> str:
 
 def table(statuses: list[RunStatus], root: Path) -> str:
     """The table, then one line of totals per state and of core-hours."""
-    head = ("run", "state", "epoch", "test_success", "core-h spent", "core-h left", "note")
+    head = ("run", "state", "epoch", "test (rule)", "core-h spent", "core-h left", "note")
     rows = [head]
     for s in statuses:
         rel = str(s.path.relative_to(root)) if s.path != root else "."
         epoch = "" if s.epoch is None else f"{s.epoch}/{'?' if s.epochs is None else s.epochs}"
-        succ = "" if s.success is None else f"{s.success:.2f}"
+        succ = "" if s.success is None else f"{s.success:.2f} ({RULE_WORDS[s.rule]})"
         rows.append((rel, s.state, epoch, succ, hours(s.spent_h), hours(s.left_h), s.note))
     widths = [max(len(r[i]) for r in rows) for i in range(len(head) - 1)]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r[:-1], widths)) + "  " + r[-1] for r in rows]

@@ -74,7 +74,7 @@ import sys
 import time
 from typing import Any
 
-from a2.cli.progress_lines import CycleReporter, first_line
+from a2.cli.progress_lines import CycleReporter, first_line, test_words
 from a2.cli.records import run_info, run_loop_config, task_options
 from a2.cli.signals import DISK_ERRORS, Session, Stopped, disk_fault_message, stop_deferred, stop_signals_raise
 from a2.cli.train_args import add_arguments  # noqa: F401  (a2.cli calls it through this module)
@@ -239,6 +239,5 @@ def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | Non
                 write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
         per_epoch = (time.perf_counter() - t_start) / (trainer.epoch - done_at_start)
         left = per_epoch * (E - trainer.epoch)
-        succ = " ".join(f"{row['test_success']:.2f}" for row in rows)
-        print(f"epoch {trainer.epoch}/{E} test_success=[{succ}] env_steps={rows[0]['env_steps']} "
-              f"{per_epoch:.1f}s/epoch, ETA {left / 60:.1f} min", flush=True)
+        print(f"epoch {trainer.epoch}/{E} {test_words(rows, trainer.success_rule)} "
+              f"env_steps={rows[0]['env_steps']} {per_epoch:.1f}s/epoch, ETA {left / 60:.1f} min", flush=True)

@@ -1,12 +1,20 @@
 """``a2 ceiling``: how often the scripted solver and random play reach a task's final goal.
 
 Both run ``--episodes`` seeded episodes (seeds ``seed, seed + 1, ...``) on the final goal,
-within the task's own time limit T, and count an episode as a success when the final
-goal is achieved at its last step (the success the figures plot). The solver's share
-is the ceiling line of a figure; random play is the floor. Works for every task behind
-the goal-env contract (``a2.envs``); the result is one JSON object::
+within the task's own time limit T, and score each episode by the task's success rule
+(``TaskSpec.success_rule``, the rule its figures draw; docs/method.md section 9): on the
+grid, the goal achieved at the last step; on the robot tasks, the release's final-goal test
+(the goal held on at least ``Agent.release_min_hold[0]`` steps: 3 for DDPG and SAC). The
+solver's share is the ceiling line of a figure; random play is the floor. Works for every
+task behind the goal-env contract (``a2.envs``); the result is one JSON object::
 
-    {"task", "episodes", "seed", "solver_success", "random_success", "max_episode_steps"}
+    {"task", "episodes", "seed", "success_rule", "solver_success", "random_success",
+     "max_episode_steps"}
+
+plus, for a task scored by the release's rule, ``release_min_hold`` and the same episodes'
+shares by ours (``solver_success_last_step``, ``random_success_last_step``), and for a task
+with a control period (the robot tasks) the env's ``n_substeps``: a ceiling measured at
+another period is another ceiling.
 """
 
 from __future__ import annotations
@@ -19,7 +27,6 @@ from typing import Any
 from a2.files import write_json
 
 
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", required=True, help="task short name, e.g. griddoorkey15")
     parser.add_argument("--episodes", type=int, default=200, help="episodes per policy (default 200)")
@@ -28,26 +35,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def ceiling(task: str, episodes: int = 200, seed: int = 0) -> dict[str, Any]:
-    """Success shares of the task's scripted solver and of a seeded random policy."""
+    """Success shares of the task's scripted solver and of a seeded random policy, by the
+    task's rule (and, where that is the release's, by ours as well)."""
     from a2.envs import make, make_solver, task_spec
-    from a2.envs.rollout import RandomPolicy, success_share
+    from a2.envs.rollout import LAST_STEP, RandomPolicy, rollouts, share, task_rule
 
     task_spec(task)  # unknown names fail here with the list of valid ones
     if episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {episodes}")
+    rule = task_rule(task)
     env = make(task)
     try:
-        solver = make_solver(task, env)
-        solver_success = success_share(env, solver, episodes, seed)
-        random_success = success_share(env, RandomPolicy(env, seed), episodes, seed)
-        return {
-            "task": task,
-            "episodes": int(episodes),
-            "seed": int(seed),
-            "solver_success": float(solver_success),
-            "random_success": float(random_success),
-            "max_episode_steps": int(env.unwrapped.max_episode_steps),
-        }
+        played = {"solver": rollouts(env, make_solver(task, env), episodes, seed),
+                  "random": rollouts(env, RandomPolicy(env, seed), episodes, seed)}
+        out: dict[str, Any] = {"task": task, "episodes": int(episodes), "seed": int(seed),
+                               "success_rule": rule.name}
+        out.update({f"{who}_success": float(share(eps, rule)) for who, eps in played.items()})
+        out["max_episode_steps"] = int(env.unwrapped.max_episode_steps)
+        if rule.name == "release":
+            out["release_min_hold"] = int(rule.min_hold[0])
+            out.update({f"{who}_success_last_step": float(share(eps, LAST_STEP)) for who, eps in played.items()})
+        substeps = getattr(env.unwrapped, "n_substeps", None)
+        if substeps is not None:
+            out["n_substeps"] = int(substeps)
+        return out
     finally:
         env.close()
 
@@ -75,6 +86,19 @@ def check_task(task: str) -> str | None:
     return None
 
 
+def rule_words(result: dict[str, Any]) -> str:
+    """The rule a result was scored by, in words (with ours beside the release's)."""
+    if result["success_rule"] == "last_step":
+        return "last-step rule"
+    return (f"{result['success_rule']} rule (goal held on >= {result['release_min_hold']} steps; by the "
+            f"last-step rule: solver {result['solver_success_last_step']:.3f}, "
+            f"random {result['random_success_last_step']:.3f})")
+
+
+def period_words(result: dict[str, Any]) -> str:
+    return f" at {result['n_substeps']} substeps a step" if "n_substeps" in result else ""
+
+
 def run(args: argparse.Namespace) -> int:
     problem = check_task(args.task)
     if problem is None and args.episodes < 1:
@@ -88,8 +112,7 @@ def run(args: argparse.Namespace) -> int:
         return 2
     result = ceiling(args.task, args.episodes, args.seed)
     write_json(args.out, result)
-    print(
-        f"{result['task']}: solver {result['solver_success']:.3f}, random {result['random_success']:.3f} "
-        f"over {result['episodes']} episodes within T = {result['max_episode_steps']} -> {args.out}"
-    )
+    print(f"{result['task']}: solver {result['solver_success']:.3f}, random {result['random_success']:.3f} "
+          f"by the {rule_words(result)} over {result['episodes']} episodes within T = "
+          f"{result['max_episode_steps']}{period_words(result)} -> {args.out}")
     return 0

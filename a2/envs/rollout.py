@@ -1,7 +1,10 @@
 """Policy-agnostic rollouts over the goal-env contract: success shares of solvers and random play.
 
 A ``Policy`` is any object with ``reset()`` and ``act(obs) -> action``; the scripted
-solvers of every task follow it, and so does ``RandomPolicy``.
+solvers of every task follow it, and so does ``RandomPolicy``. An ``Episode`` is scored by
+a ``SuccessRule``: ours (the goal achieved at the last step) or the release's (the goal held
+on enough steps); ``task_rule`` gives the one a task follows, as its agents' tests apply it
+(docs/method.md section 9).
 """
 
 from __future__ import annotations
@@ -40,9 +43,52 @@ class RandomPolicy:
 @dataclass
 class Episode:
     success: bool
+    """Our rule: the final goal achieved at the episode's last step."""
     steps: int
     subgoals_reached: list[int]
     """Step at which each subgoal was first achieved (-1: never), final goal included."""
+    hold_steps: int = 0
+    """Steps on which the final goal was achieved while it was the active goal: what the
+    release's rule counts (a step that reaches an earlier subgoal is not among them)."""
+    guided: bool = False
+    """The desired goal walked through the subgoals (``follow_subgoals``)."""
+
+
+@dataclass(frozen=True)
+class SuccessRule:
+    """How an ``Episode`` is scored: ``last_step`` (ours) or ``release``, which asks for the
+    final goal held on at least ``min_hold[0]`` steps (``min_hold[1]`` when guided)."""
+
+    name: str = "last_step"
+    min_hold: tuple[int, int] = (1, 1)
+
+    def success(self, ep: Episode) -> bool:
+        if self.name == "last_step":
+            return ep.success
+        if self.name == "release":
+            return ep.hold_steps >= self.min_hold[int(ep.guided)]
+        raise ValueError(f"unknown success rule {self.name!r}; choose one of: last_step, release")
+
+
+LAST_STEP = SuccessRule()
+
+
+def task_rule(task: str) -> SuccessRule:
+    """The rule ``task`` follows (``TaskSpec.success_rule``); for ``release``, with the held
+    steps its agents' final-goal and guided tests ask for (``Agent.release_min_hold``)."""
+    from a2.envs import task_spec
+
+    spec = task_spec(task)
+    if spec.success_rule == "last_step":
+        return LAST_STEP
+    from a2.agents import agent_class
+    from a2.config import AGENT_CONFIGS
+
+    # every agent that can act in the task must agree, or no single ceiling would be its
+    holds = {agent_class(a).release_min_hold for a, cfg in AGENT_CONFIGS.items() if cfg.discrete == spec.discrete}
+    if len(holds) != 1:
+        raise ValueError(f"task {task!r}: its agents count the release's success differently ({sorted(holds)})")
+    return SuccessRule(spec.success_rule, holds.pop())
 
 
 StepHook = Callable[[int, dict[str, np.ndarray], dict[str, Any]], None]
@@ -56,7 +102,8 @@ def run_episode(
     follow_subgoals: bool = False,
     on_step: StepHook | None = None,
 ) -> Episode:
-    """One episode from ``reset(seed)`` until the env ends it; success = final goal at the last step.
+    """One episode from ``reset(seed)`` until the env ends it; ``success`` = final goal at the
+    last step, ``hold_steps`` = the steps the release's rule counts.
 
     With ``follow_subgoals`` the desired goal walks through the subgoals in order (as an
     abstract demonstration does). ``subgoals_reached`` records when each was first reached.
@@ -71,7 +118,7 @@ def run_episode(
     if on_step is not None:
         on_step(0, obs, info)
     reached = [-1] * n
-    steps = 0
+    steps = hold = 0
     achieved = False
     while True:
         obs, reward, terminated, truncated, info = env.step(policy.act(obs))
@@ -81,18 +128,32 @@ def run_episode(
             if reached[i] < 0:
                 reached[i] = steps
         achieved = bool(hits[n - 1])
+        if achieved and u.goal_index == n - 1:  # before any switch, as the training loop counts
+            hold += 1
         if follow_subgoals and u.goal_index < n - 1 and reward == 0:
             obs = u.set_goal_index(u.goal_index + 1)
         if on_step is not None:
             on_step(steps, obs, info)
         if terminated or truncated:
             break
-    return Episode(success=achieved, steps=steps, subgoals_reached=reached)
+    return Episode(success=achieved, steps=steps, subgoals_reached=reached, hold_steps=hold,
+                   guided=follow_subgoals)
 
 
-def success_share(env: gym.Env, policy: Policy, episodes: int, seed: int = 0, **kw: Any) -> float:
-    """Share of ``episodes`` seeded episodes (seeds seed, seed+1, ...) that succeed."""
+def rollouts(env: gym.Env, policy: Policy, episodes: int, seed: int = 0, **kw: Any) -> list[Episode]:
+    """``episodes`` seeded episodes (seeds seed, seed+1, ...), to be scored by any rule."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    wins = sum(run_episode(env, policy, seed + e, **kw).success for e in range(episodes))
-    return wins / episodes
+    return [run_episode(env, policy, seed + e, **kw) for e in range(episodes)]
+
+
+def share(episodes: list[Episode], rule: SuccessRule = LAST_STEP) -> float:
+    """Share of ``episodes`` that succeed by ``rule``."""
+    return sum(rule.success(ep) for ep in episodes) / len(episodes)
+
+
+def success_share(env: gym.Env, policy: Policy, episodes: int, seed: int = 0,
+                  rule: SuccessRule = LAST_STEP, **kw: Any) -> float:
+    """Share of ``episodes`` seeded episodes (seeds seed, seed+1, ...) that succeed by ``rule``
+    (ours unless given; ``task_rule`` gives a task's own)."""
+    return share(rollouts(env, policy, episodes, seed, **kw), rule)

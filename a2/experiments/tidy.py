@@ -22,6 +22,7 @@ import pandas as pd
 
 from a2.experiments.grid import Run, num
 from a2.experiments.spec import FigureSpec, Panel, Variant
+from a2.runs.progress import SUCCESS_COLUMNS  # one list of the rules' columns, shared with a2 train
 
 COLUMNS = ["figure", "panel", "task", "agent", "variant", "name", "label", "eta", "tau",
            "seed", "epoch", "env_steps", "subgoal", "success"]
@@ -37,12 +38,6 @@ class MissingRunsError(RuntimeError):
             f"panel {panel}: {len(missing)} of its training runs are missing or unreadable:\n{listing}\n"
             "Train them first (snakemake trains missing runs itself), or aggregate what exists with "
             "--config allow_partial=true (curves are then marked with their number of seeds).")
-
-
-SUCCESS_COLUMNS = {"last_step": ("test_success", "demo_success_"),
-                   "release": ("release_test_success", "release_demo_success_")}
-"""Per test-success rule (docs/method.md section 9): the final-goal column and the prefix of
-the guided columns that a figure draws for a run of a task that follows that rule."""
 
 
 def task_success_rule(task: str) -> str:

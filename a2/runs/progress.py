@@ -15,6 +15,26 @@ WALL_COLUMNS = ("wall_s",)
 """Columns of progress.csv that depend on the wall clock: a run's rows are reproducible
 (solo or in any batch) in every other column; run.json lists them under ``wall_columns``."""
 
+SUCCESS_COLUMNS = {"last_step": ("test_success", "demo_success_"),
+                   "release": ("release_test_success", "release_demo_success_")}
+"""Per test-success rule (docs/method.md section 9): the final-goal column and the prefix of
+the guided columns that a figure draws for a run of a task that follows that rule."""
+
+RULE_WORDS = {"last_step": "last-step rule", "release": "release rule"}
+"""How printed lines name a rule, so that a number is never read as the other rule's."""
+
+
+def task_test_column(task: str) -> tuple[str, str]:
+    """The final-goal test column of progress.csv by ``task``'s own rule (the one its figures
+    draw) and that rule's name; a task not registered in this process counts as ours."""
+    from a2.envs import task_spec
+
+    try:
+        rule = task_spec(task).success_rule
+    except ValueError:
+        rule = "last_step"
+    return SUCCESS_COLUMNS[rule][0], rule
+
 
 def fmt(v: Any) -> str:
     if isinstance(v, float):

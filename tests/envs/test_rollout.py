@@ -9,7 +9,17 @@ import pytest
 
 from a2 import cli
 from a2.envs import make, make_solver
-from a2.envs.rollout import RandomPolicy, run_episode, success_share
+from a2.envs.rollout import (
+    LAST_STEP,
+    Episode,
+    RandomPolicy,
+    SuccessRule,
+    rollouts,
+    run_episode,
+    share,
+    success_share,
+    task_rule,
+)
 
 
 def a2_main(monkeypatch, argv):
@@ -44,6 +54,8 @@ def test_run_episode_follows_subgoals_and_calls_hook():
     assert calls[0][1] == 0 and calls[key - 1][1] == 0 and calls[key][1] == 1
     assert calls[door - 1][1] == 1 and calls[door][1] == 2
     assert goal == ep.steps
+    # stepping onto the green goal ends the episode: the final goal held on that step alone
+    assert ep.guided and ep.hold_steps == 1
 
 
 def test_run_episode_without_following_stays_on_final_goal():
@@ -78,7 +90,9 @@ def test_ceiling_cli_writes_json(tmp_path, monkeypatch, capsys):
                                "--seed", "4", "--out", str(out)])
     assert rc == 0
     data = json.loads(out.read_text())
-    assert set(data) == {"task", "episodes", "seed", "solver_success", "random_success", "max_episode_steps"}
+    assert set(data) == {"task", "episodes", "seed", "success_rule", "solver_success", "random_success",
+                         "max_episode_steps"}
+    assert data["success_rule"] == "last_step"  # the grid's rule; no period, no second share
     assert data["task"] == "griddoorkey15" and data["episodes"] == 30 and data["seed"] == 4
     assert data["max_episode_steps"] == 40
     assert 0.8 <= data["solver_success"] <= 1.0
@@ -115,3 +129,95 @@ def test_ceiling_values_are_seeded():
     a, b = ceiling("griddoorkey25", 10, 1), ceiling("griddoorkey25", 10, 1)
     assert a == b
     assert np.isclose(a["solver_success"] * 10, round(a["solver_success"] * 10))
+
+
+# ------------------------------------------------------------------ success rules
+def test_rules_score_held_steps_and_the_last_step():
+    release = SuccessRule("release", (3, 4))
+    held_mid = Episode(success=False, steps=10, subgoals_reached=[4], hold_steps=3)
+    last_only = Episode(success=True, steps=10, subgoals_reached=[10], hold_steps=1)
+    assert release.success(held_mid) and not LAST_STEP.success(held_mid)
+    assert LAST_STEP.success(last_only) and not release.success(last_only)
+    # a guided test asks for one held step more
+    assert not release.success(Episode(False, 10, [4], hold_steps=3, guided=True))
+    assert release.success(Episode(False, 10, [4], hold_steps=4, guided=True))
+    assert share([held_mid, last_only, held_mid], release) == pytest.approx(2 / 3)
+    with pytest.raises(ValueError, match="unknown success rule"):
+        SuccessRule("sometimes").success(held_mid)
+
+
+@pytest.mark.parametrize("task, rule", [("griddoorkey15", LAST_STEP), ("pointgrid", LAST_STEP),
+                                        ("chestpush", SuccessRule("release", (3, 4))),
+                                        ("blockstack", SuccessRule("release", (3, 4)))])
+def test_task_rule_is_the_registry_entry_with_its_agents_holds(task, rule):
+    from a2.envs import task_spec
+
+    assert task_rule(task) == rule and rule.name == task_spec(task).success_rule
+
+
+class HoldEnv:
+    """A one-subgoal goal env of T = 10 steps whose goal holds on exactly the steps where the
+    action is positive, so a scripted policy decides how long it holds and when."""
+
+    n_subgoals, max_episode_steps, goal_index = 1, 10, 0
+
+    def __init__(self) -> None:
+        from gymnasium import spaces
+
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.unwrapped, self.t = self, 0
+
+    def goal_achieved(self, achieved, desired):
+        return np.abs(np.asarray(achieved) - np.asarray(desired)).max(axis=-1) < 0.5
+
+    def _obs(self, at: float) -> dict:
+        return {"observation": np.array([at]), "achieved_goal": np.array([at]), "desired_goal": np.array([1.0])}
+
+    def reset(self, seed=None, options=None):
+        self.t = 0
+        return self._obs(0.0), {"subgoal_goals": np.array([[1.0]])}
+
+    def step(self, action):
+        self.t += 1
+        at = float(np.asarray(action).ravel()[0] > 0)
+        return self._obs(at), at - 1.0, False, self.t >= 10, {"subgoal_goals": np.array([[1.0]])}
+
+    def close(self) -> None:
+        pass
+
+
+class HoldScript:
+    """Episode k holds the goal on the steps of ``PLANS[k]``: 3 steps mid-episode (the
+    release's success, not ours), the last step only (ours, not the release's), both, or 3
+    steps again."""
+
+    PLANS = ({3, 4, 5}, {10}, {8, 9, 10}, {4, 5, 6})
+
+    def __init__(self) -> None:
+        self.episode, self.t = -1, 0
+
+    def reset(self) -> None:
+        self.episode, self.t = self.episode + 1, 0
+
+    def act(self, obs):
+        self.t += 1
+        return np.array([1.0 if self.t in self.PLANS[self.episode % 4] else -1.0], np.float32)
+
+
+def test_a_release_task_ceiling_counts_held_steps(monkeypatch):
+    """Where the rules disagree, a release task's ceiling is the release's count: 3 of 4 (ours: 2 of 4)."""
+    import a2.envs
+    from a2.envs import TASKS, TaskSpec
+    from a2.envs.ceiling import ceiling
+
+    monkeypatch.setitem(TASKS, "holdtask", TaskSpec("holdtask", "a2/Hold-v0", "never-loaded:HoldEnv", {},
+                                                    "never-loaded:HoldScript", "toy", False, ("goal",), "release"))
+    monkeypatch.setattr(a2.envs, "make", lambda task, **kw: HoldEnv())
+    monkeypatch.setattr(a2.envs, "make_solver", lambda task, env: HoldScript())
+    got = ceiling("holdtask", 4, 0)
+    assert got["success_rule"] == "release" and got["release_min_hold"] == 3
+    assert got["solver_success"] == 0.75 and got["solver_success_last_step"] == 0.5
+    played = rollouts(HoldEnv(), RandomPolicy(HoldEnv(), 0), 4, 0)
+    assert got["random_success"] == share(played, task_rule("holdtask"))
+    assert got["random_success_last_step"] == share(played, LAST_STEP)
+    assert "n_substeps" not in got  # the env has no control period to record

@@ -13,6 +13,7 @@ import pandas as pd
 from a2.experiments.claims import Rules
 from a2.experiments.grid import Run
 from a2.experiments.spec import Variant, load
+from a2.experiments.tidy import task_success_rule
 
 
 def synthetic_curve(variant: Variant, seed: int, epochs: int, task: str) -> np.ndarray:
@@ -31,11 +32,17 @@ def write_run(root: Path, scale: str, run: Run, variant: Variant, epochs: int) -
     d = root / run.dir(scale)
     d.mkdir(parents=True, exist_ok=True)
     y = synthetic_curve(variant, run.seed, epochs, run.task)
-    # both success rules' columns, as a2 train writes them (the robot tasks' figures read the release's)
+    # both success rules' columns, as a2 train writes them: the curve (and a guided rate of 0.5)
+    # goes into the columns of the task's rule (the robot tasks' figures read the release's),
+    # its mirror 1 - y (and 0.25) into the other rule's, so a figure drawn from the wrong ones changes
+    drawn, other = (y, 0.5), (1.0 - y, 0.25)
+    (ours, ours_demo), (release, release_demo) = (
+        (other, drawn) if task_success_rule(run.task) == "release" else (drawn, other))
     lines = ["epoch,env_steps,grad_steps,wall_s,test_success,demo_success_0,ae_rate_0,"
              "release_test_success,release_demo_success_0"]
     for e in range(1, epochs + 1):
-        lines.append(f"{e},{e * 800},{e * 640},{e * 1.5:.2f},{y[e - 1]:.4f},0.5,0.5,{y[e - 1]:.4f},0.5")
+        lines.append(f"{e},{e * 800},{e * 640},{e * 1.5:.2f},{ours[e - 1]:.4f},{ours_demo},0.5,"
+                     f"{release[e - 1]:.4f},{release_demo}")
     (d / "progress.csv").write_text("\n".join(lines) + "\n")
     (d / "run.json").write_text(json.dumps({"task": run.task, "agent": run.agent, "seed": run.seed}))
 

@@ -85,3 +85,25 @@ def test_a_run_without_the_release_columns_cannot_be_drawn_by_the_release_rule(t
     assert aggregate.read_progress(path, rule="last_step")["success"].tolist() == [0.1]
     with pytest.raises(ValueError, match="trained before both success rules were recorded.*retrain it"):
         aggregate.read_progress(path, rule="release")
+
+
+@pytest.mark.parametrize("pid, column, other", [("fig4a", "test_success", "release_test_success"),
+                                                ("fig4d", "release_test_success", "test_success"),
+                                                ("fig3c", "release_test_success", "test_success")])
+def test_a_panel_takes_the_column_of_its_tasks_rule(tree, spec, pid, column, other):
+    """The synthetic runs' two rules' columns differ everywhere (ours = 1 - release on the robot
+    tasks), so a panel that took the other rule's column would not equal it."""
+    import pandas as pd
+
+    from a2.experiments.grid import num
+
+    write_synthetic(tree, "smoke", [11, 22], epochs=6)
+    tidy, _ = aggregate.aggregate_panel(spec, pid, "smoke", [11, 22], allow_partial=False, root=tree)
+    panel = spec.panel(pid)
+    for variant in panel.variants:
+        for seed in (11, 22):
+            run = Run(panel.task, panel.agent, num(variant.eta), num(variant.tau), seed)
+            want = pd.read_csv(tree / run.progress("smoke"))
+            got = tidy[(tidy.variant == variant.id) & (tidy.seed == seed)]
+            assert got.success.tolist() == want[column].tolist()
+            assert got.success.tolist() != want[other].tolist()

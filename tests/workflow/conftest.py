@@ -94,7 +94,10 @@ def one(out, eta, tau, seed):
     rows = ["epoch,env_steps,grad_steps,wall_s,test_success,release_test_success"]
     for e in range(1, 5):
         y = min(1.0, float(eta) * e / 4 + h)
-        rows.append(f"{{e}},{{100 * e}},{{10 * e}},0.1,{{y:.4f}},{{y:.4f}}")
+        # the release's column is always 0.5 away from ours, so a panel drawn from the wrong
+        # one is seen (tests/workflow/test_dag.py)
+        r = y + 0.5 if y < 0.5 else y - 0.5
+        rows.append(f"{{e}},{{100 * e}},{{10 * e}},0.1,{{y:.4f}},{{r:.4f}}")
     with open(os.path.join(out, "checkpoint.pt"), "w") as fh:
         fh.write("resume state")
     with open(os.path.join(out, "progress.csv"), "w") as fh:

@@ -185,6 +185,25 @@ def test_partial_mode_trains_nothing_new(workdir, fake_a2):
 
 
 @pytest.mark.slow
+def test_tidy_tables_take_each_tasks_rule_from_the_trained_runs(workdir, fake_a2, spec):
+    """The fake a2 writes the release's column 0.5 away from ours, so a panel that took the other
+    rule's column is seen: the grid panel's table holds ours, the robot panel's the release's."""
+    import pandas as pd
+
+    from a2.experiments.grid import num
+
+    cfg = ("--config", "scale=smoke", "seeds=[11]")
+    snakemake(workdir, "-j2", *NO_PROFILE, "results/smoke/tidy/fig4a.csv", "results/smoke/tidy/fig4d.csv", *cfg)
+    for pid, column in (("fig4a", "test_success"), ("fig4d", "release_test_success")):
+        tidy = pd.read_csv(workdir / f"results/smoke/tidy/{pid}.csv")
+        panel = spec.panel(pid)
+        for variant in panel.variants:
+            run = Run(panel.task, panel.agent, num(variant.eta), num(variant.tau), 11)
+            want = pd.read_csv(workdir / run.progress("smoke"))
+            assert tidy[tidy.variant == variant.id].success.tolist() == want[column].tolist(), (pid, variant.id)
+
+
+@pytest.mark.slow
 def test_named_targets_exist(workdir, spec):
     rules = set(snakemake(workdir, "--list-rules", *NO_PROFILE).stdout.split())
     wanted = {"all", "fig3", "fig4", "subgoals", "stats", "claims", "cost", "report_assets", "paper", "runs",
