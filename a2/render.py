@@ -157,7 +157,7 @@ def render_episode(
 
 
 def run(args: argparse.Namespace) -> int:
-    from a2.envs.ceiling import check_task
+    from a2.cli.ceiling import check_task
 
     problem = check_task(args.task)
     if problem is None and args.max_episode_steps is not None and args.max_episode_steps < 1:

@@ -15,7 +15,7 @@ from a2.errors import UsageError
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "train": ("a2.cli.train", "train one agent on one task and write progress.csv"),
     "render": ("a2.render", "write PNG snapshots of a solved episode of a task"),
-    "ceiling": ("a2.envs.ceiling", "success shares of the scripted solver and of random play"),
+    "ceiling": ("a2.cli.ceiling", "success shares of the scripted solver and of random play"),
     "status": ("a2.cli.status", "one table of every run under a results folder: finished, running, resumable"),
 }
 

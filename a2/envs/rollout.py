@@ -3,8 +3,8 @@
 A ``Policy`` is any object with ``reset()`` and ``act(obs) -> action``; the scripted
 solvers of every task follow it, and so does ``RandomPolicy``. An ``Episode`` is scored by
 a ``SuccessRule``: ours (the goal achieved at the last step) or the release's (the goal held
-on enough steps); ``task_rule`` gives the one a task follows, as its agents' tests apply it
-(docs/method.md section 9).
+on enough steps); ``a2.cli.ceiling.task_rule`` gives the one a task follows, as its agents'
+tests apply it (docs/method.md section 9; it reads the agents, a layer above the envs).
 """
 
 from __future__ import annotations
@@ -73,24 +73,6 @@ class SuccessRule:
 LAST_STEP = SuccessRule()
 
 
-def task_rule(task: str) -> SuccessRule:
-    """The rule ``task`` follows (``TaskSpec.success_rule``); for ``release``, with the held
-    steps its agents' final-goal and guided tests ask for (``Agent.release_min_hold``)."""
-    from a2.envs import task_spec
-
-    spec = task_spec(task)
-    if spec.success_rule == "last_step":
-        return LAST_STEP
-    from a2.agents import agent_class
-    from a2.config import AGENT_CONFIGS
-
-    # every agent that can act in the task must agree, or no single ceiling would be its
-    holds = {agent_class(a).release_min_hold for a, cfg in AGENT_CONFIGS.items() if cfg.discrete == spec.discrete}
-    if len(holds) != 1:
-        raise ValueError(f"task {task!r}: its agents count the release's success differently ({sorted(holds)})")
-    return SuccessRule(spec.success_rule, holds.pop())
-
-
 StepHook = Callable[[int, dict[str, np.ndarray], dict[str, Any]], None]
 """``hook(step, obs, info)``: called after reset (step 0) and after every step."""
 
@@ -155,5 +137,5 @@ def share(episodes: list[Episode], rule: SuccessRule = LAST_STEP) -> float:
 def success_share(env: gym.Env, policy: Policy, episodes: int, seed: int = 0,
                   rule: SuccessRule = LAST_STEP, **kw: Any) -> float:
     """Share of ``episodes`` seeded episodes (seeds seed, seed+1, ...) that succeed by ``rule``
-    (ours unless given; ``task_rule`` gives a task's own)."""
+    (ours unless given; ``a2.cli.ceiling.task_rule`` gives a task's own)."""
     return share(rollouts(env, policy, episodes, seed, **kw), rule)

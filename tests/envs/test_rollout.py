@@ -18,8 +18,8 @@ from a2.envs.rollout import (
     run_episode,
     share,
     success_share,
-    task_rule,
 )
+from a2.cli.ceiling import task_rule
 
 
 def a2_main(monkeypatch, argv):
@@ -124,7 +124,7 @@ def test_ceiling_unknown_task_lists_the_valid_names(tmp_path, monkeypatch, capsy
 
 
 def test_ceiling_values_are_seeded():
-    from a2.envs.ceiling import ceiling
+    from a2.cli.ceiling import ceiling
 
     a, b = ceiling("griddoorkey25", 10, 1), ceiling("griddoorkey25", 10, 1)
     assert a == b
@@ -208,7 +208,7 @@ def test_a_release_task_ceiling_counts_held_steps(monkeypatch):
     """Where the rules disagree, a release task's ceiling is the release's count: 3 of 4 (ours: 2 of 4)."""
     import a2.envs
     from a2.envs import TASKS, TaskSpec
-    from a2.envs.ceiling import ceiling
+    from a2.cli.ceiling import ceiling
 
     monkeypatch.setitem(TASKS, "holdtask", TaskSpec("holdtask", "a2/Hold-v0", "never-loaded:HoldEnv", {},
                                                     "never-loaded:HoldScript", "toy", False, ("goal",), "release"))

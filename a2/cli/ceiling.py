@@ -22,9 +22,12 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from a2.files import write_json
+
+if TYPE_CHECKING:
+    from a2.envs.rollout import SuccessRule
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,11 +37,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, type=Path, help="JSON file to write")
 
 
+def task_rule(task: str) -> SuccessRule:
+    """The rule ``task`` follows (``TaskSpec.success_rule``); for ``release``, with the held
+    steps its agents' final-goal and guided tests ask for (``Agent.release_min_hold``)."""
+    from a2.envs import task_spec
+    from a2.envs.rollout import LAST_STEP, SuccessRule
+
+    spec = task_spec(task)
+    if spec.success_rule == "last_step":
+        return LAST_STEP
+    from a2.agents import agent_class
+    from a2.config import AGENT_CONFIGS
+
+    # every agent that can act in the task must agree, or no single ceiling would be its
+    holds = {agent_class(a).release_min_hold for a, cfg in AGENT_CONFIGS.items() if cfg.discrete == spec.discrete}
+    if len(holds) != 1:
+        raise ValueError(f"task {task!r}: its agents count the release's success differently ({sorted(holds)})")
+    return SuccessRule(spec.success_rule, holds.pop())
+
+
 def ceiling(task: str, episodes: int = 200, seed: int = 0) -> dict[str, Any]:
     """Success shares of the task's scripted solver and of a seeded random policy, by the
     task's rule (and, where that is the release's, by ours as well)."""
     from a2.envs import make, make_solver, task_spec
-    from a2.envs.rollout import LAST_STEP, RandomPolicy, rollouts, share, task_rule
+    from a2.envs.rollout import LAST_STEP, RandomPolicy, rollouts, share
 
     task_spec(task)  # unknown names fail here with the list of valid ones
     if episodes < 1:
