@@ -75,21 +75,31 @@ def her_transitions(seg: dict[str, np.ndarray], reward_fn: RewardFn, k: int,
     }
 
 
+def transition_shapes(obs_dim: int, goal_dim: int, action_shape: tuple[int, ...],
+                      action_dtype: Any) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    """(shape of one row, dtype) of every stored field."""
+    return {
+        "obs": ((obs_dim,), np.dtype(np.float32)), "next_obs": ((obs_dim,), np.dtype(np.float32)),
+        "goal": ((goal_dim,), np.dtype(np.float32)), "action": (tuple(action_shape), np.dtype(action_dtype)),
+        "reward": ((), np.dtype(np.float32)), "mask": ((), np.dtype(np.float32)),
+    }
+
+
 class ReplayBuffer:
     """FIFO ring of transitions (obs, next_obs, goal, action, reward, mask), numpy-backed."""
 
     KEYS = ("obs", "next_obs", "goal", "action", "reward", "mask")
 
     def __init__(self, capacity: int, obs_dim: int, goal_dim: int,
-                 action_shape: tuple[int, ...], action_dtype: Any = np.float32) -> None:
+                 action_shape: tuple[int, ...], action_dtype: Any = np.float32,
+                 data: dict[str, np.ndarray] | None = None) -> None:
+        """``data``: arrays of ``capacity`` rows to store into (``StackedReplay`` passes views of
+        its block); by default the buffer allocates its own."""
         self.capacity = int(capacity)
-        self.shapes = {
-            "obs": ((obs_dim,), np.float32), "next_obs": ((obs_dim,), np.float32),
-            "goal": ((goal_dim,), np.float32), "action": (tuple(action_shape), np.dtype(action_dtype)),
-            "reward": ((), np.float32), "mask": ((), np.float32),
-        }
+        self.shapes = transition_shapes(obs_dim, goal_dim, action_shape, action_dtype)
         # np.zeros is lazily backed by the OS: a 1e6 buffer costs memory only once used
-        self.data = {k: np.zeros((self.capacity, *s), d) for k, (s, d) in self.shapes.items()}
+        self.data = data if data is not None else {k: np.zeros((self.capacity, *s), d)
+                                                   for k, (s, d) in self.shapes.items()}
         self.ptr = 0
         self.size = 0
 
@@ -121,11 +131,15 @@ class ReplayBuffer:
         self.sample_into(out, batch_size, rng)
         return out
 
-    def sample_into(self, out: dict[str, np.ndarray], batch_size: int, rng: np.random.Generator) -> None:
-        """Draw ``batch_size`` indices uniformly from the filled part into the arrays ``out``."""
+    def draw(self, batch_size: int, rng: np.random.Generator) -> np.ndarray:
+        """``batch_size`` row indices drawn uniformly from the filled part."""
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
-        idx = rng.integers(0, self.size, size=batch_size)
+        return rng.integers(0, self.size, size=batch_size)
+
+    def sample_into(self, out: dict[str, np.ndarray], batch_size: int, rng: np.random.Generator) -> None:
+        """Draw ``batch_size`` indices uniformly from the filled part into the arrays ``out``."""
+        idx = self.draw(batch_size, rng)
         for k in self.KEYS:
             np.take(self.data[k], idx, axis=0, out=out[k])
 
@@ -140,3 +154,34 @@ class ReplayBuffer:
         self.ptr, self.size = int(state["ptr"]), int(state["size"])
         for k, v in state["data"].items():
             self.data[k][: self.size] = np.asarray(v)
+
+
+class StackedReplay:
+    """The replay buffers of the R runs of a batch, kept in one block of memory.
+
+    Each run still has its own ``ReplayBuffer`` (``buffers[r]``, a view of row r of the
+    block: its own ring, size and checkpoint), and draws its indices with its own
+    generator; but a batch for every run is then one gather per field instead of one per
+    run and field, which is most of the per-run Python work of a batched gradient step.
+    The rows gathered are exactly those ``buffers[r].sample`` would return."""
+
+    def __init__(self, n_runs: int, capacity: int, obs_dim: int, goal_dim: int,
+                 action_shape: tuple[int, ...], action_dtype: Any = np.float32) -> None:
+        self.n_runs, self.capacity = int(n_runs), int(capacity)
+        self.shapes = transition_shapes(obs_dim, goal_dim, action_shape, action_dtype)
+        # lazily backed, as in ReplayBuffer: a run's rows cost memory only once it stores them
+        self.block = {k: np.zeros((self.n_runs, self.capacity, *s), d) for k, (s, d) in self.shapes.items()}
+        self.buffers = [ReplayBuffer(capacity, obs_dim, goal_dim, action_shape, action_dtype,
+                                     data={k: v[r] for k, v in self.block.items()})
+                        for r in range(self.n_runs)]
+
+    def sample(self, batch_size: int, rngs: list[np.random.Generator]) -> dict[str, np.ndarray]:
+        """One batch per run, stacked ``(R, B, ...)``; run r's indices from ``rngs[r]``."""
+        R, B = self.n_runs, int(batch_size)
+        idx = np.stack([buf.draw(B, rng) for buf, rng in zip(self.buffers, rngs)])
+        flat = (idx + (np.arange(R) * self.capacity)[:, None]).reshape(-1)
+        out = {}
+        for k, (s, d) in self.shapes.items():
+            rows = self.block[k].reshape(R * self.capacity, *s)  # a view: the block is contiguous
+            out[k] = np.take(rows, flat, axis=0).reshape(R, B, *s)
+        return out

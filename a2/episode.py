@@ -62,23 +62,29 @@ class TestRates:
         return self.release_guided if rule == "release" else self.guided
 
 
+def transition_action(agent: Agent, env) -> tuple[tuple[int, ...], type]:
+    """(shape, dtype) of a stored action: an index for a discrete agent, else the env's vector."""
+    return ((), np.int64) if agent.discrete else (tuple(env.action_space.shape), np.float32)
+
+
 class Run:
     """The state one run owns: env, buffer, AE, random stream, counters and rows."""
 
-    def __init__(self, env, spec: RunSpec, cfg: LoopConfig, agent: Agent) -> None:
+    def __init__(self, env, spec: RunSpec, cfg: LoopConfig, agent: Agent,
+                 buffer: ReplayBuffer | None = None) -> None:
+        """``buffer``: the run's replay buffer when the batch keeps them together
+        (``a2.buffer.StackedReplay``); by default the run allocates its own."""
         self.env, self.u, self.spec = env, env.unwrapped, spec
         self.cfg = replace(cfg, eta=float(spec.eta), tau=spec.tau)
         self.seed = int(spec.seed)
         self.n_sub = int(self.u.n_subgoals)
         self.rng = np.random.default_rng(self.seed)
-        act_shape, act_dtype = ((), np.int64) if agent.discrete else (env.action_space.shape, np.float32)
-        self.buffer = ReplayBuffer(cfg.buffer_size, agent.obs_dim, agent.goal_dim, act_shape, act_dtype)
+        self.buffer = buffer if buffer is not None else ReplayBuffer(
+            cfg.buffer_size, agent.obs_dim, agent.goal_dim, *transition_action(agent, env))
         self.ae = AdaptiveExploration(self.n_sub, spec.tau, agent.exploration)
         self.epoch = self.env_steps = self.grad_steps = 0
         self.wall_s = 0.0
         self.rows: list[dict[str, Any]] = []
-        self.loss_sum: dict[str, float] = {}
-        self.loss_n: dict[str, int] = {}
 
 
 class Episode:

@@ -42,7 +42,8 @@ def eq4_polyak_success(S_prev: np.ndarray, S_new: np.ndarray, tau: float) -> np.
 
 ExplorationFn = Callable[[Optional[np.ndarray], int, int], dict]
 """``(S or None, env_steps, n_subgoals) -> {name: per-subgoal vector}``: the agent's rule
-(``Agent.exploration``, which applies Eq. 1, 2 or 3)."""
+(``Agent.exploration``, which applies Eq. 1, 2 or 3). Given S, the result depends on S alone
+(the equations do; ``AdaptiveExploration.for_subgoal`` keeps it for as long as S stays)."""
 
 
 class AdaptiveExploration:
@@ -59,6 +60,10 @@ class AdaptiveExploration:
         self.tau = tau
         self.exploration = exploration
         self.S = np.zeros(self.n, dtype=np.float64)
+        self._chosen: dict[int, dict[str, float]] = {}
+        """With AE on, ``for_subgoal``'s answers for the array ``_chosen_for`` (S when they were
+        made): asked at every env step, they change only when S does (once an epoch)."""
+        self._chosen_for: np.ndarray | None = None
 
     @property
     def enabled(self) -> bool:
@@ -78,7 +83,13 @@ class AdaptiveExploration:
 
     def for_subgoal(self, i: int, env_steps: int) -> dict[str, float]:
         """The parameters the active subgoal ``i`` selects."""
-        return {k: float(v[i]) for k, v in self.params(env_steps).items()}
+        if not self.enabled:  # the agent's defaults may decay with env_steps
+            return {k: float(v[i]) for k, v in self.params(env_steps).items()}
+        if self._chosen_for is not self.S:  # S was replaced (Eq. 4, a checkpoint): forget
+            self._chosen, self._chosen_for = {}, self.S
+        if i not in self._chosen:
+            self._chosen[i] = {k: float(v[i]) for k, v in self.params(env_steps).items()}
+        return dict(self._chosen[i])
 
     def state_dict(self) -> dict:
         return {"S": self.S.copy(), "tau": self.tau}

@@ -41,7 +41,8 @@ import numpy as np
 
 from a2.agents import make_agent
 from a2.config import LoopConfig
-from a2.episode import SUCCESS_RULES, Episode, EpisodeResult, Run, RunSpec, TestRates
+from a2.buffer import StackedReplay
+from a2.episode import SUCCESS_RULES, Episode, EpisodeResult, Run, RunSpec, TestRates, transition_action
 
 __all__ = ["SUCCESS_RULES", "Episode", "EpisodeResult", "Run", "RunSpec", "TestRates", "Trainer",
            "flush_denormals", "intra_op_threads_flush"]
@@ -114,8 +115,15 @@ class Trainer:
                                 [r.seed for r in runs], device)
         if not self.agent.discrete and not (np.all(act_space.low == -1.0) and np.all(act_space.high == 1.0)):
             raise ValueError("continuous agents expect an action space of [-1, 1]")
-        self.runs = [Run(env, spec, loop_cfg, self.agent) for env, spec in zip(envs, runs)]
+        self.replay = StackedReplay(len(runs), loop_cfg.buffer_size, self.agent.obs_dim, self.agent.goal_dim,
+                                    *transition_action(self.agent, envs[0]))
+        self.runs = [Run(env, spec, loop_cfg, self.agent, buf) for env, spec, buf in
+                     zip(envs, runs, self.replay.buffers)]
         self.n_sub = self.runs[0].n_sub
+        self.loss_sums: dict[str, np.ndarray] = {}
+        """Per loss column, every run's sum of its losses over the epoch so far."""
+        self.loss_counts: dict[str, int] = {}
+        """Per loss column, how many gradient steps those sums hold (the same for every run)."""
 
     @classmethod
     def solo(cls, env, agent_name: str, agent_cfg, loop_cfg: LoopConfig, seed: int,
@@ -149,23 +157,21 @@ class Trainer:
         seeds = [int(run.rng.integers(2**31 - 1)) for run in self.runs]
         guide = [self.n_sub - 1 if run.cfg.is_demo_episode(slot) else None for run in self.runs]
         self.rollout(all_runs, seeds, guide, explore=True, train=True)
-        for _ in range(self.cfg.grad_steps_per_episode):
-            losses = self.agent.update(self.sample())
-            for r, run in enumerate(self.runs):
-                run.grad_steps += 1
-                for k, v in losses.items():
-                    run.loss_sum[k] = run.loss_sum.get(k, 0.0) + float(v[r])
-                    run.loss_n[k] = run.loss_n.get(k, 0) + 1
+        n_steps = self.cfg.grad_steps_per_episode
+        for _ in range(n_steps):
+            for k, v in self.agent.update(self.sample()).items():
+                # float64, one addition per step in step order: each run's sum is the one a
+                # per-run Python loop would make, bit for bit
+                acc = self.loss_sums.setdefault(k, np.zeros(len(self.runs)))
+                acc += v
+                self.loss_counts[k] = self.loss_counts.get(k, 0) + 1
+        for run in self.runs:
+            run.grad_steps += n_steps
         self.agent.sync_acting()
 
     def sample(self) -> dict[str, np.ndarray]:
         """One replay batch per run, stacked ``(R, B, ...)``, each from its own buffer and rng."""
-        B = self.agent.cfg.batch_size
-        bufs = [run.buffer for run in self.runs]
-        out = {k: np.empty((len(bufs), B, *s), d) for k, (s, d) in bufs[0].shapes.items()}
-        for r, (buf, run) in enumerate(zip(bufs, self.runs)):
-            buf.sample_into({k: v[r] for k, v in out.items()}, B, run.rng)
-        return out
+        return self.replay.sample(self.agent.cfg.batch_size, [run.rng for run in self.runs])
 
     def test(self) -> TestRates:
         """Per run, by both rules: final-goal success without demos; demo-guided success per subgoal."""
@@ -189,8 +195,7 @@ class Trainer:
         """One epoch of every run; returns the new row of each run."""
         t0 = time.perf_counter()
         c = self.cfg
-        for run in self.runs:
-            run.loss_sum, run.loss_n = {}, {}
+        self.loss_sums, self.loss_counts = {}, {}
         for cycle in range(c.cycles):
             for j in range(c.episodes_per_cycle):
                 self.train_episode(j)
@@ -218,7 +223,7 @@ class Trainer:
         for name, vec in run.ae.params(run.env_steps).items():
             row.update({f"{name}_{i}": float(vec[i]) for i in range(self.n_sub)})
         for k in self.agent.loss_columns:
-            row[k] = run.loss_sum[k] / run.loss_n[k] if run.loss_n.get(k) else float("nan")
+            row[k] = float(self.loss_sums[k][r] / self.loss_counts[k]) if self.loss_counts.get(k) else float("nan")
         row.update(self.agent.epoch_columns(r))
         row["buffer_size"] = len(run.buffer)
         # the release's rule last, so that the columns of runs trained before it keep their order

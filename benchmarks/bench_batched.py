@@ -3,8 +3,10 @@
 For DQN on griddoorkey15 and DDPG and SAC on chestpush, at paper settings (J = 16 episodes
 per cycle, 40 gradient steps after every episode, batch 128), a ``Trainer`` of R runs
 (mixed seeds, ADAE) first plays ``--warmup`` cycles (so the replay buffers hold data),
-then ``--cycles`` timed cycles. Throughput = env steps of all runs / process CPU seconds
-(one torch thread, so CPU time is the cost and other jobs on the box disturb it little).
+then ``--cycles`` timed cycles. Throughput = env steps of all runs / process CPU seconds of
+the fastest timed cycle (one torch thread, so CPU time is the cost; the fastest of several
+cycles, because on a 2-vCPU box a job on the sibling thread still slows a cycle by up to
+20 % in CPU time, measured: solo throughput 403 and 487 steps/s in two single-cycle runs).
 The speed-up of R is its throughput over the solo (R = 1) throughput: the factor by which
 R runs trained as one batch are cheaper than the same R runs trained one by one.
 Targets on a 2-core laptop: >= 3x for DQN and >= 1.3x for DDPG and SAC at R = 15.
@@ -38,30 +40,30 @@ def rss_mb() -> float:
 
 
 def throughput(agent: str, task: str, R: int, cycles: int, warmup: int) -> tuple[float, float]:
-    """(env steps per CPU second over the timed cycles, RSS MB) for a batch of R runs."""
+    """(env steps per CPU second in the fastest timed cycle, RSS MB) for a batch of R runs."""
     cfg = loop_config(task, "paper", 0.75, 0.3)
     specs = [RunSpec(11 * (i + 1), 0.75, 0.3) for i in range(R)]
     tr = Trainer([make(task) for _ in specs], agent, agent_config(agent), cfg, specs)
     for _ in range(warmup):
         for j in range(cfg.episodes_per_cycle):
             tr.train_episode(j)
-    steps0 = sum(r.env_steps for r in tr.runs)
-    t0 = time.process_time()
+    best = 0.0
     for _ in range(cycles):
+        steps0, t0 = sum(r.env_steps for r in tr.runs), time.process_time()
         for j in range(cfg.episodes_per_cycle):
             tr.train_episode(j)
-    dt = time.process_time() - t0
-    steps = sum(r.env_steps for r in tr.runs) - steps0
+        dt = time.process_time() - t0
+        best = max(best, (sum(r.env_steps for r in tr.runs) - steps0) / dt)
     mem = rss_mb()
     for r in tr.runs:
         r.env.close()
-    return steps / dt, mem
+    return best, mem
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", default="1,5,15")
-    p.add_argument("--cycles", type=int, default=1)
+    p.add_argument("--cycles", type=int, default=3, help="timed cycles; the fastest counts (default 3)")
     p.add_argument("--warmup", type=int, default=1)
     p.add_argument("--agents", default="dqn,ddpg,sac")
     a = p.parse_args()

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from a2.buffer import ReplayBuffer, her_future_pairs, her_transitions
+from a2.buffer import ReplayBuffer, StackedReplay, her_future_pairs, her_transitions
 
 
 class Thresh:
@@ -112,3 +112,24 @@ def test_originals_keep_the_acting_goal_and_are_rewarded_on_the_reward_goal():
     out = her_transitions(seg, Thresh(0.1), 0, np.random.default_rng(0))
     np.testing.assert_array_equal(out["goal"][:, 0], [0, 1, 2])  # the network's input
     np.testing.assert_array_equal(out["reward"], [0, 0, 0])  # ag[t+1] == reward goal
+
+
+def test_a_stacked_replay_draws_for_each_run_what_its_own_buffer_would():
+    """One gather for all runs gives run r exactly the rows its buffer samples with its generator."""
+    stack = StackedReplay(3, 20, 2, 1, ())
+    for r, buf in enumerate(stack.buffers):
+        n = 5 + 7 * r  # unequal sizes: each run draws within its own filled part
+        x = 100.0 * r + np.arange(n, dtype=np.float32)
+        buf.add({"obs": np.stack([x, -x], 1), "next_obs": np.stack([x + 1, -x], 1), "goal": x[:, None],
+                 "action": np.arange(n, dtype=np.float32), "reward": -np.ones(n, np.float32),
+                 "mask": np.ones(n, np.float32)})
+    out = stack.sample(16, [np.random.default_rng(s) for s in (1, 2, 3)])
+    assert out["obs"].shape == (3, 16, 2) and out["reward"].shape == (3, 16)
+    for r, buf in enumerate(stack.buffers):
+        alone = buf.sample(16, np.random.default_rng(r + 1))
+        for k in buf.KEYS:
+            np.testing.assert_array_equal(out[k][r], alone[k])
+    # the buffers are views of the block: a run's stored rows are in its row of the block
+    assert stack.block["goal"][2, :19, 0].tolist() == (200.0 + np.arange(19)).tolist()
+    with pytest.raises(ValueError, match="empty"):
+        StackedReplay(2, 4, 1, 1, ()).sample(2, [np.random.default_rng(0)] * 2)

@@ -72,3 +72,27 @@ def test_without_ae_the_defaults_hold(agent):
 def test_bad_tau():
     with pytest.raises(ValueError, match="tau"):
         AdaptiveExploration(2, 0.0, rule("dqn"))
+
+
+def test_for_subgoal_follows_every_new_S():
+    """With AE on, the parameters a subgoal selects are kept between env steps, but never past
+    a change of S: an epoch's update (Eq. 4), a checkpoint loaded, or S set by hand."""
+    calls = []
+
+    def rule(S, env_steps, n):
+        calls.append(env_steps)
+        return {"eps": np.asarray(S) + 0.5} if S is not None else {"eps": np.full(n, env_steps / 10)}
+
+    ae = AdaptiveExploration(2, 0.5, rule)
+    assert ae.for_subgoal(1, 0) == {"eps": 0.5} and ae.for_subgoal(1, 7) == {"eps": 0.5}
+    assert len(calls) == 1  # asked once for this S
+    ae.update(np.array([0.0, 1.0]))
+    assert ae.for_subgoal(1, 8) == {"eps": 1.0}
+    ae.load_state_dict({"S": np.array([0.0, 0.2]), "tau": 0.5})
+    assert ae.for_subgoal(1, 9) == {"eps": 0.7}
+    ae.S = np.array([0.0, 0.4])
+    assert ae.for_subgoal(1, 9) == {"eps": 0.9}
+    ae.for_subgoal(1, 9)["eps"] = -1.0  # a caller's copy: changing it changes nothing kept
+    assert ae.for_subgoal(1, 9) == {"eps": 0.9}
+    off = AdaptiveExploration(2, None, rule)  # AE off: the defaults may decay, so never kept
+    assert off.for_subgoal(0, 10) == {"eps": 1.0} and off.for_subgoal(0, 20) == {"eps": 2.0}
