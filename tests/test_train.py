@@ -105,6 +105,9 @@ def test_outputs_finished_rerun_and_config_mismatch(tmp_path, capsys):
     assert info["seed"] == 11 and info["scale"] == "smoke" and info["eta"] == 0.5 and info["tau"] == 0.3
     assert info["agent_config"]["gamma"] == 0.98 and info["loop"]["her_k"] == 4
     assert "torch" in info["versions"] and "git_commit" in info
+    import torch  # the CPU that trained it: the kernels' path decides the floats' last bits
+    assert info["cpu"]["torch_capability"] == torch.backends.cpu.get_cpu_capability()
+    assert set(info["cpu"]) == {"model", "vendor", "torch_capability"} and "cpu" not in info["identity"]
     assert info["success_rule"] == "last_step" and "success_rule" not in info["identity"]
     capsys.readouterr()
     assert main(["train", *BASE, "--out", str(out)]) == 0
@@ -676,8 +679,13 @@ def test_committed_runs_keep_their_identity():
         assert records.identity(args, spec) == info["identity"], path
 
 
-COMMITTED_CPU_KERNELS = "AVX512"
-"""torch's CPU capability (torch.backends.cpu.get_cpu_capability) where the committed runs trained."""
+COMMITTED_CPU_KERNELS = ("AVX512", "GenuineIntel")
+"""torch's CPU capability (torch.backends.cpu.get_cpu_capability) and the CPU vendor where the
+committed runs trained. The family alone does not pin the kernels: on an AMD EPYC with
+AVX-512 (2026-12-19) this epoch came out within the tolerance below but not equal
+(demo_success_2 0.2 against 0.5, loss_critic 0.261 against 0.280), while the Intel
+machines the runs were made on reproduced it exactly. (Runs record their CPU since:
+run.json's ``cpu``.)"""
 
 
 GOLDEN_TOLERANCE = {"rate": 0.35, "loss_critic": 0.25, "steps": 0.01}
@@ -734,7 +742,10 @@ def test_this_code_reproduces_a_committed_paper_epoch(tmp_path):
     # they equal ours for the final goal (docs/method.md section 9)
     assert ours["release_test_success"] == ours["test_success"]
     # float results are bit-stable for one torch build on one CPU kernel family only
-    if torch.backends.cpu.get_cpu_capability() == COMMITTED_CPU_KERNELS and torch.__version__ == recorded:
+    from a2.runs.provenance import cpu_description
+
+    here = (torch.backends.cpu.get_cpu_capability(), cpu_description()["vendor"])
+    if here == COMMITTED_CPU_KERNELS and torch.__version__ == recorded:
         assert {k: ours[k] for k in theirs} == theirs
     else:
         _assert_within_golden_tolerance(ours, theirs)

@@ -12,7 +12,7 @@ from typing import Any
 from a2.runs import identity as run_identity
 from a2.runs.folder import RunFolder
 from a2.runs.progress import WALL_COLUMNS
-from a2.runs.provenance import code_history, versions
+from a2.runs.provenance import code_history, cpu_description, versions
 
 
 def task_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -58,7 +58,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
         "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
         "versions": versions(), "git_commit": here["git_commit"], "git_dirty": here["git_dirty"],
         "code_digest": here["code_digest"],
-        "command": sys.argv, "host": platform.node(),
+        "command": sys.argv, "host": platform.node(), "cpu": cpu_description(),
         "wall_columns": list(WALL_COLUMNS), "resumed_from_epoch": resumed,
         "code_history": code_history(f, resumed, here),
     }

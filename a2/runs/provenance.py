@@ -128,6 +128,26 @@ def versions() -> dict[str, str]:
     return out
 
 
+def cpu_description() -> dict[str, str]:
+    """The CPU that trains now: model and vendor (Linux's /proc/cpuinfo; "unknown" elsewhere)
+    and torch's kernel family. Float results are bit-stable only on one kernel path, and
+    torch's family name alone does not fix it: an AMD and an Intel AVX-512 machine drift
+    apart (tests/test_train.py, the committed-epoch test), so run.json records all three."""
+    import torch
+
+    found = {"model name": "unknown", "vendor_id": "unknown"}
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                key, _, value = line.partition(":")
+                if key.strip() in found and found[key.strip()] == "unknown":
+                    found[key.strip()] = value.strip()
+    except OSError:
+        pass
+    return {"model": found["model name"], "vendor": found["vendor_id"],
+            "torch_capability": str(torch.backends.cpu.get_cpu_capability())}
+
+
 def peak_rss_mb() -> float:
     """Peak resident memory of this process so far, in MB (Linux reports KiB)."""
     import resource
