@@ -1,8 +1,8 @@
 """The robot tasks' control period: 20 substeps (0.04 s, this artifact's first) against 100 (0.2 s, the 2021 release's and today's default).
 
 For each robot task and each substep count it runs the scripted solver for ``--episodes``
-seeded episodes (seeds 0, 1, ...) within T and prints: the solver's success share (the
-task's ceiling at that period), how far the controller's commanded point leads the
+seeded episodes (seeds 0, 1, ...) within T and prints: the solver's success share by the
+task's rule, the release's (its ceiling at that period, as the figures draw it), and by ours, how far the controller's commanded point leads the
 gripper (the last three observation entries; mean and max of its length over every step),
 and the cost of one env step (mean over the episodes' steps, solver included; the solver's
 own share is small). Run from the repository root:
@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from a2.envs import make, make_solver, task_spec
+from a2.cli.ceiling import task_rule
 from a2.envs.rollout import run_episode
 
 ROBOT_TASKS = ("chestpush", "chestpickandplace", "blockstack")
@@ -34,15 +35,18 @@ def measure(task: str, substeps: int, episodes: int) -> dict[str, float]:
         if step > 0:
             leads.append(float(np.linalg.norm(obs["observation"][-3:])))
 
-    wins, steps, t0 = 0, 0, time.perf_counter()
+    rule = task_rule(task)
+    wins, rule_wins, steps, t0 = 0, 0, 0, time.perf_counter()
     for e in range(episodes):
         ep = run_episode(env, solver, e, on_step=lead)
         wins += ep.success
+        rule_wins += rule.success(ep)
         steps += ep.steps
     seconds = time.perf_counter() - t0
     env.close()
     return {"task": task, "substeps": substeps, "control_period_s": env.timestep * substeps,
-            "episodes": episodes, "solver_success": wins / episodes,
+            "episodes": episodes, "solver_success": rule_wins / episodes, "success_rule": rule.name,
+            "solver_success_last_step": wins / episodes,
             "lead_mean_cm": 100 * float(np.mean(leads)), "lead_max_cm": 100 * float(np.max(leads)),
             "step_ms": 1000 * seconds / steps}
 
@@ -55,10 +59,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", default=None, help="also write the rows to this file")
     args = ap.parse_args(argv)
     rows = [measure(t, s, args.episodes) for t in args.tasks for s in args.substeps]
-    print("| task | substeps | period | solver success | lead mean | lead max | ms/step |")
+    print("| task | substeps | period | solver success (task's rule / last step) | lead mean | lead max | ms/step |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['task']} | {r['substeps']} | {r['control_period_s']:.2f} s | {r['solver_success']:.2f} | "
+        print(f"| {r['task']} | {r['substeps']} | {r['control_period_s']:.2f} s | "
+              f"{r['solver_success']:.2f} ({r['success_rule']}) / {r['solver_success_last_step']:.2f} | "
               f"{r['lead_mean_cm']:.2f} cm | {r['lead_max_cm']:.2f} cm | {r['step_ms']:.2f} |")
     for t in args.tasks:
         by = {r["substeps"]: r for r in rows if r["task"] == t}

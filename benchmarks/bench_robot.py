@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from a2.envs import make, make_solver
+from a2.cli.ceiling import task_rule
 from a2.envs.rollout import RandomPolicy, success_share
 
 TASKS = ["chestpush", "chestpickandplace", "blockstack"]
@@ -97,8 +98,9 @@ def main() -> None:
             floor.append(floor_cost(env, targets))
         ours_s, floor_s = min(ours), min(floor)
         reset_s = reset_cost(env, 200)
-        solver = success_share(env, make_solver(task, env), args.episodes, seed=1000)
-        rand = success_share(env, RandomPolicy(env, seed=0), args.episodes, seed=1000)
+        rule = task_rule(task)  # the figures' rule for the task (the release's on the robot)
+        solver = success_share(env, make_solver(task, env), args.episodes, seed=1000, rule=rule)
+        rand = success_share(env, RandomPolicy(env, seed=0), args.episodes, seed=1000, rule=rule)
         print(f"{task:<18}{ours_s * 1e3:9.3f}{floor_s * 1e3:10.3f}{ours_s / floor_s:7.2f}"
               f"{reset_s * 1e3:10.3f}{solver:8.2f}{rand:8.2f}", flush=True)
         env.close()

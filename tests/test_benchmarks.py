@@ -175,6 +175,8 @@ def test_bench_control_period_measures_both_periods(tmp_path):
     assert [(r["task"], r["substeps"]) for r in rows] == [("chestpush", 20), ("chestpush", 100)]
     assert [r["control_period_s"] for r in rows] == pytest.approx([0.04, 0.2])
     assert all(r["solver_success"] == 1.0 and r["lead_max_cm"] >= r["lead_mean_cm"] > 0 for r in rows)
+    # scored by the figures' rule for the task, with ours beside it
+    assert {r["success_rule"] for r in rows} == {"release"} and all("solver_success_last_step" in r for r in rows)
     assert "chestpush: a step at 100 substeps costs" in text
 
 
