@@ -53,10 +53,21 @@ def curve(sub: pd.DataFrame, band: str, window: int, n_boot: int, seed: int) -> 
 
 
 def read_ceiling(paths: Iterable[str | Path]) -> dict[str, float]:
-    """task -> the scripted solver's success share, from the ``a2 ceiling`` files."""
+    """task -> the scripted solver's success share, from the ``a2 ceiling`` files.
+
+    The line must be scored by the rule the curves under it are (the task's); a file that
+    names another rule, or names none for a task scored by the release's (a file written
+    before the ceiling followed the task's rule), is refused with the fix."""
+    from a2.experiments.tidy import task_success_rule
+
     out = {}
     for p in paths:
         d = json.loads(Path(p).read_text())
+        rule, scored = task_success_rule(d["task"]), d.get("success_rule", "last_step")
+        if scored != rule:
+            raise ValueError(f"{p}: the ceiling was scored by the {scored!r} rule but {d['task']}'s curves are "
+                             f"drawn by the {rule!r} rule; delete the file and rerun (snakemake remakes it with "
+                             f"`a2 ceiling`, which scores by the task's rule)")
         out[d["task"]] = float(d["solver_success"])
     return out
 

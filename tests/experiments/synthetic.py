@@ -64,8 +64,11 @@ def write_synthetic(root: Path, scale: str, seeds: Iterable[int], epochs: int = 
         for task in spec.tasks:
             p = root / f"results/{scale}/ceiling/{task}.json"
             p.parent.mkdir(parents=True, exist_ok=True)
+            from a2.envs import task_spec  # scored by the task's rule, as a2 ceiling scores
+
             p.write_text(json.dumps({"task": task, "episodes": 10, "seed": 0, "solver_success": 0.95,
-                                     "random_success": 0.0, "max_episode_steps": 50}))
+                                     "random_success": 0.0, "max_episode_steps": 50,
+                                     "success_rule": task_spec(task).success_rule}))
     return written
 
 

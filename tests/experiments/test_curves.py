@@ -41,3 +41,24 @@ def test_notes_say_how_the_lines_were_made_and_what_they_read():
     assert curves.provenance(data, st) == ("scale quick (griddoorkey15: the paper's epochs), seeds 11, 22 "
                                            "(2 of 3 configured), up to 4 epochs")
     assert curves.line_width(0, 3) > curves.line_width(1, 3) > curves.line_width(2, 3) == 1.0
+
+
+def test_a_ceiling_is_drawn_only_by_the_rule_of_the_curves_under_it(tmp_path):
+    """A robot task's line must be scored by the release's rule, as its curves are: a file
+    scored by ours (or naming no rule, as files did before) is refused with the fix; a grid
+    file without a rule is ours, as those files always were."""
+    import json
+
+    import pytest
+
+    def ceiling_file(name, **fields):
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps({"task": name, "solver_success": 0.9, **fields}))
+        return path
+
+    good = [ceiling_file("griddoorkey15"), ceiling_file("chestpush", success_rule="release")]
+    assert curves.read_ceiling(good) == {"griddoorkey15": 0.9, "chestpush": 0.9}
+    for stale in (ceiling_file("blockstack"), ceiling_file("chestpickandplace", success_rule="last_step")):
+        with pytest.raises(ValueError, match="delete the file and rerun") as err:
+            curves.read_ceiling([stale])
+        assert "'last_step' rule" in str(err.value) and "'release' rule" in str(err.value)

@@ -119,8 +119,9 @@ if a.command == "train":
         one(a.out, a.eta, a.tau or "none", a.seed)
 elif a.command == "ceiling":
     with open(a.out, "w") as fh:
+        rule = "release" if a.task in ("chestpush", "chestpickandplace", "blockstack") else "last_step"
         json.dump({{"task": a.task, "episodes": int(a.episodes), "seed": int(a.seed), "solver_success": 0.9,
-                   "random_success": 0.0, "max_episode_steps": 50}}, fh)
+                   "random_success": 0.0, "max_episode_steps": 50, "success_rule": rule}}, fh)
 else:
     sys.exit("fake a2: unsupported command " + a.command)
 '''
