@@ -273,3 +273,23 @@ def test_on_the_grid_both_rules_agree_on_the_final_goal_but_not_on_a_walked_thro
             out.append((res.success, tr.agent.release_success(res.hold_steps, guide is not None)))
     assert all(ours == release for ours, release in finals) and sum(o for o, _ in finals) >= 15
     assert all(release and not ours for ours, release in keys)
+
+
+@pytest.mark.parametrize("agent", ["ddpg", "sac"])
+def test_adae_is_ad_bit_for_bit_while_its_success_rates_are_zero(agent):
+    """For DDPG and SAC, Eqs. 2 and 3 at S = 0 give the agent's fixed exploration, so ADAE
+    trains exactly as AD with the same seed until a guided test succeeds: same losses,
+    same tests. (So two such runs that part ways in their first epoch were parted by
+    something else, e.g. the CPU kernels of the machines they trained on.)"""
+    def first_epoch(tau):
+        tr = Trainer.solo(PointReachEnv(max_episode_steps=6), agent, agent_config(agent),
+                          LoopConfig(eta=0.5, tau=tau, epochs=1, cycles=2, episodes_per_cycle=4,
+                                     grad_steps_per_episode=3, test_episodes=2), 3)
+        return tr.run_epoch()[0]
+
+    ad, adae = first_epoch(None), first_epoch(0.3)
+    adae_only = [k for k in adae if k.startswith(("ae_rate_", "eps_", "sigma_", "std_scale_"))]
+    assert adae_only and all(k in ad for k in adae_only)
+    same = [k for k in ad if k not in adae_only and k != "wall_s"]
+    assert {k: ad[k] for k in same} == {k: adae[k] for k in same}
+    assert all(np.isnan(ad[k]) for k in ad if k.startswith("ae_rate_"))

@@ -81,3 +81,22 @@ def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path
     assert (wd / "figures/paper/fig3d.png").stat().st_size > 10_000
     tidy = (wd / "results/paper/tidy/fig3d.csv").read_text().splitlines()
     assert len(tidy) == 1 + len(runs) * 51
+
+
+def test_early_fig4d_is_complete_at_seed_11_and_redraws_without_training(tmp_path, spec):
+    """The early ChestPush-DDPG panel (the release's 0.2 s step and rule) holds vanilla, AD and
+    ADAE at seed 11, 3 epochs each, with its ceiling: it plans no training and no ceiling
+    job, and draws all of it by the release's rule."""
+    import json
+
+    from a2.runs.identity import stale_fields
+
+    runs = spec.panel_runs(spec.panel("fig4d"), [11])
+    assert {(r.eta, r.tau) for r in runs} == {("0", "none"), ("0.75", "none"), ("0.75", "0.3")}
+    for r in runs:
+        assert stale_fields(json.loads((REPO / r.dir("early") / "run.json").read_text())) == [], r
+    wd = workflow_with_committed(tmp_path, runs, "early", "chestpush")
+    redraw_without_training(wd, "fig4d", "--config", "scale=early", "seeds=[11]", "smoothing_window=1")
+    assert (wd / "figures/early/fig4d.png").stat().st_size > 10_000
+    tidy = (wd / "results/early/tidy/fig4d.csv").read_text().splitlines()
+    assert len(tidy) == 1 + len(runs) * 3
