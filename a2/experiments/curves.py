@@ -58,12 +58,12 @@ def read_ceiling(paths: Iterable[str | Path]) -> dict[str, float]:
     The line must be scored by the rule the curves under it are (the task's); a file that
     names another rule, or names none for a task scored by the release's (a file written
     before the ceiling followed the task's rule), is refused with the fix."""
-    from a2.experiments.tidy import task_success_rule
+    from a2.envs import task_spec  # the task's rule, as a2.experiments.tidy draws its curves by
 
     out = {}
     for p in paths:
         d = json.loads(Path(p).read_text())
-        rule, scored = task_success_rule(d["task"]), d.get("success_rule", "last_step")
+        rule, scored = task_spec(d["task"]).success_rule, d.get("success_rule", "last_step")
         if scored != rule:
             raise ValueError(f"{p}: the ceiling was scored by the {scored!r} rule but {d['task']}'s curves are "
                              f"drawn by the {rule!r} rule; delete the file and rerun (snakemake remakes it with "
