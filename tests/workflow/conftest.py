@@ -135,5 +135,12 @@ def fake_a2(tmp_path, monkeypatch) -> Path:
     exe = bindir / "a2"
     exe.write_text(FAKE_A2.format(python=sys.executable))
     exe.chmod(0o755)
-    monkeypatch.setenv("PATH", f"{bindir}{os.pathsep}{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
+    put_first_on_path(monkeypatch, bindir)
     return exe
+
+
+def put_first_on_path(monkeypatch, bindir: Path) -> None:
+    """Make ``bindir`` win the PATH lookup in Snakemake's jobs. The venv's bin goes right after
+    it, so that `snakemake` above need not put the venv (and the real ``a2``) first when pytest
+    runs from a venv that is not activated."""
+    monkeypatch.setenv("PATH", f"{bindir}{os.pathsep}{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")

@@ -2,10 +2,9 @@
 so the declared log links to ``<stem>.history.log``, where every attempt appends its lines
 after a dated separator."""
 
-import os
 import sys
 
-from conftest import snakemake
+from conftest import put_first_on_path, snakemake
 
 NO_PROFILE = ("--workflow-profile", "none")
 SEPARATOR = ": a2 train, attempt started ==="
@@ -32,7 +31,7 @@ def test_a_failed_attempt_and_its_rerun_both_stay_in_the_log(workdir, tmp_path, 
     bindir.mkdir()
     (bindir / "a2").write_text(TALKING_A2)
     (bindir / "a2").chmod(0o755)
-    monkeypatch.setenv("PATH", f"{bindir}{os.pathsep}{os.environ['PATH']}")
+    put_first_on_path(monkeypatch, bindir)
     args = ("-j1", *NO_PROFILE, f"{RUN}/progress.csv", "--config", "scale=smoke", "seeds=[11]")
     assert snakemake(workdir, *args, check=False).returncode != 0     # attempt 1 fails
     snakemake(workdir, *args)                                          # attempt 2 trains the run
