@@ -21,6 +21,8 @@ from typing import Any
 
 import numpy as np
 
+from a2.errors import UsageError
+
 STRIP_GAP = 8
 """White pixels between frames of the strip."""
 
@@ -158,17 +160,14 @@ def render_episode(
 
 def run(args: argparse.Namespace) -> int:
     from a2.cli.ceiling import check_task
+    from a2.files import folder_problem
 
-    problem = check_task(args.task)
-    if problem is None and args.max_episode_steps is not None and args.max_episode_steps < 1:
-        problem = f"--max-episode-steps must be >= 1, got {args.max_episode_steps}"
-    if problem is None:  # last, so that a bad flag above never leaves a folder behind
-        from a2.files import folder_problem
-
-        problem = folder_problem(args.out)
-    if problem is not None:
-        print(f"a2 render: error: {problem}", file=sys.stderr)
-        return 2
+    steps = args.max_episode_steps
+    # `or` checks lazily, and the output folder last, so a bad flag never leaves a folder behind
+    bad_steps = f"--max-episode-steps must be >= 1, got {steps}" if steps is not None and steps < 1 else None
+    problem = check_task(args.task) or bad_steps or folder_problem(args.out)
+    if problem:
+        raise UsageError(problem)  # a2.cli.main reports it as "a2 render: error: ..." (exit 2)
     ep = render_episode(args.task, args.seed, args.frames, args.max_episode_steps)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)

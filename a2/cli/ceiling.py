@@ -20,11 +20,11 @@ another period is another ceiling.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from a2.files import write_json
+from a2.errors import UsageError
+from a2.files import file_problem, write_json
 
 if TYPE_CHECKING:
     from a2.envs.rollout import SuccessRule
@@ -122,16 +122,11 @@ def period_words(result: dict[str, Any]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    problem = check_task(args.task)
-    if problem is None and args.episodes < 1:
-        problem = f"--episodes must be >= 1, got {args.episodes}"
-    if problem is None:  # last, so that a bad flag above never leaves a folder behind
-        from a2.files import file_problem
-
-        problem = file_problem(args.out)
-    if problem is not None:
-        print(f"a2 ceiling: error: {problem}", file=sys.stderr)
-        return 2
+    # `or` checks lazily, and the output file last, so a bad flag never leaves a folder behind
+    bad_episodes = f"--episodes must be >= 1, got {args.episodes}" if args.episodes < 1 else None
+    problem = check_task(args.task) or bad_episodes or file_problem(args.out)
+    if problem:
+        raise UsageError(problem)  # a2.cli.main reports it as "a2 ceiling: error: ..." (exit 2)
     result = ceiling(args.task, args.episodes, args.seed)
     write_json(args.out, result)
     print(f"{result['task']}: solver {result['solver_success']:.3f}, random {result['random_success']:.3f} "
