@@ -83,20 +83,25 @@ def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path
     assert len(tidy) == 1 + len(runs) * 51
 
 
-def test_early_fig4d_is_complete_at_seed_11_and_redraws_without_training(tmp_path, spec):
-    """The early ChestPush-DDPG panel (the release's 0.2 s step and rule) holds vanilla, AD and
-    ADAE at seed 11, 3 epochs each, with its ceiling: it plans no training and no ceiling
-    job, and draws all of it by the release's rule."""
+EARLY_COMPLETE = [("fig4d", "chestpush", 3), ("fig4e", "chestpickandplace", 2)]
+"""The early robot panels that hold all three variants at seed 11 (panel, task, epochs)."""
+
+
+@pytest.mark.parametrize("panel,task,epochs", EARLY_COMPLETE, ids=[p for p, _, _ in EARLY_COMPLETE])
+def test_early_robot_panel_is_complete_at_seed_11_and_redraws_without_training(tmp_path, spec, panel, task, epochs):
+    """An early robot panel (the release's 0.2 s step and rule) holds vanilla, AD and ADAE at
+    seed 11, all epochs of the early scale, with its ceiling: it plans no training and no
+    ceiling job, and draws all of it by the release's rule."""
     import json
 
     from a2.runs.identity import stale_fields
 
-    runs = spec.panel_runs(spec.panel("fig4d"), [11])
+    runs = spec.panel_runs(spec.panel(panel), [11])
     assert {(r.eta, r.tau) for r in runs} == {("0", "none"), ("0.75", "none"), ("0.75", "0.3")}
     for r in runs:
         assert stale_fields(json.loads((REPO / r.dir("early") / "run.json").read_text())) == [], r
-    wd = workflow_with_committed(tmp_path, runs, "early", "chestpush")
-    redraw_without_training(wd, "fig4d", "--config", "scale=early", "seeds=[11]", "smoothing_window=1")
-    assert (wd / "figures/early/fig4d.png").stat().st_size > 10_000
-    tidy = (wd / "results/early/tidy/fig4d.csv").read_text().splitlines()
-    assert len(tidy) == 1 + len(runs) * 3
+    wd = workflow_with_committed(tmp_path, runs, "early", task)
+    redraw_without_training(wd, panel, "--config", "scale=early", "seeds=[11]", "smoothing_window=1")
+    assert (wd / f"figures/early/{panel}.png").stat().st_size > 10_000
+    tidy = (wd / f"results/early/tidy/{panel}.csv").read_text().splitlines()
+    assert len(tidy) == 1 + len(runs) * epochs
