@@ -69,12 +69,12 @@ def test_the_superseded_early_robot_runs_are_stale_under_todays_settings():
 
 
 def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path, spec):
-    """Fig. 3d at paper scale is committed in part (tau_S = 0.3 from Fig. 4b at 5 seeds, tau_S =
-    0.1 at seeds 11 and 22): with allow_partial it plans no training and draws every committed
+    """Fig. 3d at paper scale is committed in part (tau_S 0.1 and 0.3 at 5 seeds, 0.5 and 0.7
+    at 4, 0.9 and 1 at 3): with allow_partial it plans no training and draws every committed
     epoch of every committed run."""
     runs = [r for r in spec.panel_runs(spec.panel("fig3d"), [11, 22, 33, 44, 55])
             if (REPO / r.progress("paper")).exists()]
-    assert len(runs) >= 7, "fig3d: tau_S 0.3 at 5 seeds, tau_S 0.1 at 2 or more"
+    assert len(runs) >= 24, "fig3d: tau_S 0.1 and 0.3 at 5 seeds, 0.5 and 0.7 at 4, 0.9 and 1 at 3"
     wd = workflow_with_committed(tmp_path, runs, "paper", "griddoorkey25")
     cfg = ("--config", "allow_partial=true")
     redraw_without_training(wd, "fig3d", *cfg)
