@@ -8,3 +8,14 @@ import a2.envs.toy  # noqa: F401  (registers the toy tasks)
 
 os.environ["A2_TASK_MODULES"] = ",".join(
     m for m in [*os.environ.get("A2_TASK_MODULES", "").split(","), "a2.envs.toy"] if m)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Longest first: the end-to-end DAG run, then the other slow tests, then the rest.
+
+    The suite runs on every core (``-n auto --dist worksteal`` in pyproject.toml), and the
+    end-to-end test alone takes longer than all the fast tests together; started last, it
+    would leave the other workers idle at the end. The sort is stable, so each group keeps
+    its module order (and every worker sees the same order, as pytest-xdist requires)."""
+    items.sort(key=lambda item: (item.get_closest_marker("e2e") is None,
+                                 item.get_closest_marker("slow") is None))

@@ -56,3 +56,22 @@ def test_the_experiments_layer_needs_only_declared_packages():
     declared = {_name(r).replace("-", "_") for r in project["dependencies"]} | _workflow_extra() | {"a2"}
     used = _top_level_imports((REPO / "a2" / "experiments").rglob("*.py")) - set(sys.stdlib_module_names)
     assert sorted(used - declared) == []
+
+
+def test_the_suite_runs_on_every_core_longest_test_first():
+    """pytest spreads the suite over the cores (pytest-xdist, declared in the test extra), and
+    the collection order starts with the end-to-end test, then the other slow ones: started
+    last, the longest test would run alone at the end while the other workers idle."""
+    import subprocess
+    import sys
+
+    ini = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]
+    assert "-n auto" in ini["addopts"] and "--dist worksteal" in ini["addopts"]
+    out = subprocess.run([sys.executable, "-m", "pytest", "-n0", "-q", "--collect-only", "-m", "slow or not slow",
+                          "tests/test_packaging.py", "tests/workflow/test_e2e.py", "tests/test_learning.py"],
+                         cwd=REPO, capture_output=True, text=True, timeout=300)
+    ids = [line for line in out.stdout.splitlines() if "::" in line]
+    assert ids[0] == "tests/workflow/test_e2e.py::test_smoke_scale_runs_the_whole_dag", out.stdout[-2000:]
+    learning = [i for i, name in enumerate(ids) if name.startswith("tests/test_learning.py")]  # all slow
+    packaging = [i for i, name in enumerate(ids) if name.startswith("tests/test_packaging.py")]  # all fast
+    assert learning and packaging and max(learning) < min(packaging)

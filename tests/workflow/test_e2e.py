@@ -1,8 +1,12 @@
 """End-to-end: the whole DAG at the smoke scale with the real ``a2`` (select with ``-m e2e``).
 
-The full smoke grid is 255 runs of a few seconds each (mostly interpreter and torch start-up),
-so CI runs it with one seed (51 runs, in 51 batch jobs). Set A2_E2E_SEEDS=11,22,33,44,55 to
-run all five. Every task of the figures must build: a missing one fails the test.
+The full smoke grid is 255 runs of a few seconds each, so CI runs it with one seed (51 runs).
+Set A2_E2E_SEEDS=11,22,33,44,55 to run all five. The runs train as one batch per panel
+(``batch=panel``: 12 jobs with one seed, each mixing variants, as the committed Fig. 3d
+batches do); with the default ``batch=variant`` each of the 51 would be its own job and pay
+its own interpreter, torch and pybullet start-up (about 6 s of a robot run's 19 s, measured),
+and this test is the longest of the suite. The default grouping is planned and checked by
+tests/workflow/test_dag.py. Every task of the figures must build: a missing one fails the test.
 """
 
 import os
@@ -25,10 +29,10 @@ def test_smoke_scale_runs_the_whole_dag(tmp_path):
     wd = copy_workflow(tmp_path / "wf")
     seeds = "[" + ",".join(map(str, SEEDS)) + "]"
     start = time.monotonic()
-    proc = snakemake(wd, "-j2", "--config", "scale=smoke", f"seeds={seeds}", timeout=1800)
+    proc = snakemake(wd, "-j2", "--config", "scale=smoke", f"seeds={seeds}", "batch=panel", timeout=1800)
     wall = time.monotonic() - start
     print(f"smoke end-to-end with seeds {SEEDS}: {wall:.0f} s")
-    groups = train_groups(spec, spec.runs(SEEDS), "variant")
+    groups = train_groups(spec, spec.runs(SEEDS), "panel")
     assert job_counts(proc.stdout + proc.stderr).get("train") == len(groups)
 
     for fid in [p.id for p in spec.panels] + spec.figure_ids():
@@ -54,5 +58,6 @@ def test_smoke_scale_runs_the_whole_dag(tmp_path):
     assert set(sub.subgoal.dropna().astype(int)) == {0, 1, 2, 3}  # ChestPickAndPlace, BlockStack: 4
 
     # the report renders from what the run left behind
-    snakemake(wd, "--report", str(wd / "report.html"), "--config", "scale=smoke", f"seeds={seeds}")
+    snakemake(wd, "--report", str(wd / "report.html"), "--config", "scale=smoke", f"seeds={seeds}",
+              "batch=panel")
     assert (wd / "report.html").stat().st_size > 10_000
