@@ -134,7 +134,7 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
     # ------------------------------------------------------------------ reset
     def _gen_grid(self, width: int, height: int) -> None:
         """Draw a new random layout (minigrid's hook; ``reset`` calls it)."""
-        self._layout(*draw_layout(self.np_random, self.size))
+        self._layout(draw_layout(self.np_random, self.size))
 
     def place(
         self,
@@ -155,27 +155,20 @@ class GridDoorKeyEnv(GoalEnvMixin, MiniGridEnv):
         Keeps the step count and the active goal.
         """
         agent_pos, key_pos, goal_pos = (tuple(int(v) for v in p) for p in (agent_pos, key_pos, goal_pos))
-        check_layout(self.size, Layout(agent_pos, agent_dir, key_pos, door_y, goal_pos), carrying_key, door_open)
-        self._layout(agent_pos, int(agent_dir), key_pos, int(door_y), goal_pos, carrying_key, door_open)
+        layout = Layout(agent_pos, agent_dir, key_pos, door_y, goal_pos)
+        check_layout(self.size, layout, carrying_key, door_open)
+        self._layout(layout, carrying_key, door_open)
         return self._obs()
 
-    def _layout(
-        self,
-        agent_pos: tuple[int, int],
-        agent_dir: int,
-        key_pos: tuple[int, int],
-        door_y: int,
-        goal_pos: tuple[int, int],
-        carrying_key: bool = False,
-        door_open: bool = False,
-    ) -> None:
+    def _layout(self, layout: Layout, carrying_key: bool = False, door_open: bool = False) -> None:
+        agent_pos, agent_dir, key_pos, door_y, goal_pos = layout
         wx, g = self.wall_x, self.grid
         for x, y in self._placed:  # undo the previous layout's objects
             g.set(x, y, self._wall if x == wx else None)
         self.agent_pos = agent_pos
-        self.agent_dir = agent_dir
+        self.agent_dir = int(agent_dir)
         self.key_pos = key_pos
-        self.door_pos = (wx, door_y)
+        self.door_pos = (wx, int(door_y))
         self.goal_pos = goal_pos
         door = self._door_obj
         door.is_locked, door.is_open = not door_open, bool(door_open)

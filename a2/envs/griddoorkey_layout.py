@@ -19,7 +19,7 @@ STEP = ((1, 0), (0, 1), (-1, 0), (0, -1))
 
 
 class Layout(NamedTuple):
-    """One episode's layout, in the order ``GridDoorKeyEnv._layout`` takes it."""
+    """One episode's layout: what ``GridDoorKeyEnv._layout`` draws into the grid."""
 
     agent_pos: tuple[int, int]
     agent_dir: int
