@@ -467,6 +467,25 @@ def test_progress_inside_an_epoch_is_at_most_one_line_a_minute():
     assert rep.epoch_seconds == [125]
 
 
+def test_eta_follows_the_last_five_epochs_not_the_mean_since_the_start():
+    """A busy first hour (tests beside a training) must not inflate the ETA for the rest."""
+    from a2.cli.progress_lines import CycleReporter
+
+    now, lines = [0.0], []
+    rep = CycleReporter(epochs=20, cycles=10, episodes_per_cycle=16, runs=2, clock=lambda: now[0],
+                        say=lines.append)
+    assert rep.pace() is None
+    for epoch, seconds in enumerate([500, 500, 500, 100, 120, 110, 100, 120]):
+        rep.start_epoch(epoch)
+        now[0] += seconds
+        rep.end_epoch()
+    assert rep.pace() == 110  # the last five: 100, 120, 110, 100, 120
+    rep.start_epoch(8)
+    now[0] += 61
+    rep(5)  # half-way through epoch 9: 61 s left of it, then 11 epochs at 110 s
+    assert lines[-1].endswith("epoch ends in ~61 s, run(s) in ~21.2 min")
+
+
 
 def test_epoch_lines_name_the_rule_of_the_numbers_they_print():
     from a2.cli.progress_lines import test_words

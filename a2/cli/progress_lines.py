@@ -85,12 +85,19 @@ class CycleReporter:
     def end_epoch(self) -> None:
         self.epoch_seconds.append(self.clock() - self.t_epoch)
 
+    def pace(self, window: int = 5) -> float | None:
+        """Seconds per epoch over the last ``window`` epochs of this session (None before the
+        first): ETAs follow the machine's present load. A mean since the start is skewed for
+        hours by a busy first hour (a test suite beside a long training tripled its epochs)."""
+        recent = self.epoch_seconds[-window:]
+        return sum(recent) / len(recent) if recent else None
+
     def line(self, k: int, now: float) -> str:
         spent = max(now - self.t_epoch, 1e-9)
         per_cycle = spent / k
         epoch_left = per_cycle * (self.C - k)
         # a whole epoch also pays its tests: use measured epochs once there are some
-        per_epoch = (sum(self.epoch_seconds) / len(self.epoch_seconds)) if self.epoch_seconds else per_cycle * self.C
+        per_epoch = self.pace() or per_cycle * self.C
         run_left = epoch_left + per_epoch * (self.E - self.epoch - 1)
         return (f"  epoch {self.epoch + 1}/{self.E}: cycle {k}/{self.C}, "
                 f"{self.R * self.J * k / spent:.1f} episodes/s ({self.R} run(s)); "

@@ -71,7 +71,6 @@ import json
 import os
 import signal
 import sys
-import time
 from typing import Any
 
 from a2.cli.progress_lines import CycleReporter, first_line, test_words
@@ -224,12 +223,10 @@ def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | Non
     """Epoch after epoch (to the last, or to epoch ``until``): train, then checkpoint and
     extend progress of every run."""
     E, C = loop_cfg.epochs, loop_cfg.cycles
-    t_start, done_at_start = time.perf_counter(), trainer.epoch
     report = CycleReporter(E, C, loop_cfg.episodes_per_cycle, len(todo))
     while not trainer.done() and (until is None or trainer.epoch < until):
         report.start_epoch(trainer.epoch)
         rows = trainer.run_epoch(report)
-        report.end_epoch()
         with stop_deferred():  # a batch's checkpoints must all stand at the same epoch
             for r, f in enumerate(todo):
                 write_torch(f.ckpt, {"identity": f.ident, "trainer": trainer.run_state(r)})
@@ -237,7 +234,8 @@ def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | Non
                 session.saved_epoch = trainer.epoch
             for r, f in enumerate(todo):  # the rows so far (a resume rebuilds them from the checkpoint)
                 write_text(f.partial, rows_to_csv(trainer.runs[r].rows))
-        per_epoch = (time.perf_counter() - t_start) / (trainer.epoch - done_at_start)
-        left = per_epoch * (E - trainer.epoch)
+        report.end_epoch()  # an epoch's time includes its checkpoints
+        last, pace = report.epoch_seconds[-1], report.pace()
         print(f"epoch {trainer.epoch}/{E} {test_words(rows, trainer.success_rule)} "
-              f"env_steps={rows[0]['env_steps']} {per_epoch:.1f}s/epoch, ETA {left / 60:.1f} min", flush=True)
+              f"env_steps={rows[0]['env_steps']} {last:.1f}s this epoch, ETA {pace * (E - trainer.epoch) / 60:.1f} min "
+              f"(at {pace:.0f} s/epoch, the last {min(5, len(report.epoch_seconds))})", flush=True)
