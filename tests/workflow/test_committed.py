@@ -83,7 +83,8 @@ def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path
     assert len(tidy) == 1 + len(runs) * 51
 
 
-EARLY_COMPLETE = [("fig4d", "chestpush", 3), ("fig4e", "chestpickandplace", 2), ("fig4f", "blockstack", 2)]
+EARLY_COMPLETE = [("fig4d", "chestpush", 3), ("fig4e", "chestpickandplace", 2), ("fig4f", "blockstack", 2),
+                  ("fig4h", "chestpickandplace", 2)]
 """The early robot panels that hold all three variants at seed 11 (panel, task, epochs)."""
 
 
