@@ -74,7 +74,7 @@ def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path
     epoch of every committed run."""
     runs = [r for r in spec.panel_runs(spec.panel("fig3d"), [11, 22, 33, 44, 55])
             if (REPO / r.progress("paper")).exists()]
-    assert len(runs) >= 24, "fig3d: tau_S 0.1 and 0.3 at 5 seeds, 0.5 and 0.7 at 4, 0.9 and 1 at 3"
+    assert len(runs) >= 26, "fig3d: tau_S 0.1 and 0.3 at 5 seeds, 0.5 to 1 at 4"
     wd = workflow_with_committed(tmp_path, runs, "paper", "griddoorkey25")
     cfg = ("--config", "allow_partial=true")
     redraw_without_training(wd, "fig3d", *cfg)
