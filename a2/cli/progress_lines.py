@@ -13,6 +13,9 @@ from a2.runs.folder import RunFolder
 from a2.runs.layout import number
 from a2.runs.progress import RULE_WORDS, SUCCESS_COLUMNS
 
+PACE_EPOCHS = 5
+"""ETAs use the mean time of this many latest epochs (CycleReporter.pace)."""
+
 
 def first_line(args: argparse.Namespace, todo: list[RunFolder]) -> str:
     """Said at once, before the minutes of a first epoch: what trains, in which batch, and how
@@ -85,7 +88,7 @@ class CycleReporter:
     def end_epoch(self) -> None:
         self.epoch_seconds.append(self.clock() - self.t_epoch)
 
-    def pace(self, window: int = 5) -> float | None:
+    def pace(self, window: int = PACE_EPOCHS) -> float | None:
         """Seconds per epoch over the last ``window`` epochs of this session (None before the
         first): ETAs follow the machine's present load. A mean since the start is skewed for
         hours by a busy first hour (a test suite beside a long training tripled its epochs)."""

@@ -73,7 +73,7 @@ import signal
 import sys
 from typing import Any
 
-from a2.cli.progress_lines import CycleReporter, first_line, test_words
+from a2.cli.progress_lines import PACE_EPOCHS, CycleReporter, first_line, test_words
 from a2.cli.records import run_info, run_loop_config, task_options
 from a2.cli.signals import DISK_ERRORS, Session, Stopped, disk_fault_message, stop_deferred, stop_signals_raise
 from a2.cli.train_args import add_arguments  # noqa: F401  (a2.cli calls it through this module)
@@ -238,4 +238,4 @@ def train_batch(trainer, todo: list[RunFolder], loop_cfg, session: Session | Non
         last, pace = report.epoch_seconds[-1], report.pace()
         print(f"epoch {trainer.epoch}/{E} {test_words(rows, trainer.success_rule)} "
               f"env_steps={rows[0]['env_steps']} {last:.1f}s this epoch, ETA {pace * (E - trainer.epoch) / 60:.1f} min "
-              f"(at {pace:.0f} s/epoch, the last {min(5, len(report.epoch_seconds))})", flush=True)
+              f"(at {pace:.0f} s/epoch, the last {min(PACE_EPOCHS, len(report.epoch_seconds))})", flush=True)
