@@ -78,7 +78,7 @@ def load_bench_gpu():
     if "bench_gpu" not in sys.modules:
         spec = importlib.util.spec_from_file_location("bench_gpu", BENCH / "bench_gpu.py")
         mod = importlib.util.module_from_spec(spec)
-        sys.modules["bench_gpu"] = mod  # before running it: its dataclass looks its module up there
+        sys.modules["bench_gpu"] = mod  # registered before running it, as an import does
         spec.loader.exec_module(mod)
     return sys.modules["bench_gpu"]
 
