@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import snakemake
+from workflow_helpers import snakemake
 
 from a2.experiments.plan_checks import unknown_targets
 
@@ -66,8 +66,8 @@ def test_plain_run_stops_before_its_first_job(workdir, fake_a2):
     assert "[a2] error: this plan does not finish in max_wall_hours=8: 255 training runs" in err
     core_hours, wall_hours = (float(x.replace(",", "")) for x in re.search(
         r"estimated at ([\d,.]+) core-hours, about ([\d,.]+) h of wall time on 2 cores \(-j2\)", err).groups())
-    # the whole grid batched, at the robot tasks' 0.2 s step: about 2,330 core-hours (README, "Cost")
-    assert 2000 < core_hours < 2700 and wall_hours == pytest.approx(core_hours / 2, abs=0.1)
+    # the whole grid batched, at the robot tasks' 0.2 s step: about 2,010 core-hours (README, "Cost")
+    assert 1800 < core_hours < 2200 and wall_hours == pytest.approx(core_hours / 2, abs=0.1)
     for way in ("snakemake -j2 --config scale=quick", "snakemake --profile profiles/slurm",
                 f"snakemake -j2 --config max_wall_hours={int(wall_hours) + 1}"):
         assert way in err
