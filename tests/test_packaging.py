@@ -75,3 +75,12 @@ def test_the_suite_runs_on_every_core_longest_test_first():
     learning = [i for i, name in enumerate(ids) if name.startswith("tests/test_learning.py")]  # all slow
     packaging = [i for i, name in enumerate(ids) if name.startswith("tests/test_packaging.py")]  # all fast
     assert learning and packaging and max(learning) < min(packaging)
+
+
+def test_no_test_module_imports_from_a_conftest():
+    """The suite has several conftest.py files, and `from conftest import ...` takes whichever
+    was loaded last: `pytest tests/workflow/test_plan.py tests/experiments/test_estimates.py`
+    then failed to import. Shared helpers live in modules with names of their own."""
+    offenders = [str(p.relative_to(REPO)) for p in sorted((REPO / "tests").rglob("test_*.py"))
+                 if re.search(r"^\s*(from conftest import|import conftest)\b", p.read_text(), re.M)]
+    assert offenders == []

@@ -3,7 +3,7 @@
 import shutil
 
 import pytest
-from conftest import REPO, copy_workflow, job_counts, snakemake
+from workflow_helpers import REPO, copy_workflow, job_counts, snakemake
 
 
 NO_PROFILE = ("--workflow-profile", "none")

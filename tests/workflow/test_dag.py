@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import job_counts, snakemake
+from workflow_helpers import job_counts, snakemake
 
 from a2.experiments.grid import Run
 from a2.experiments.spec import load

@@ -14,7 +14,7 @@ import time
 
 import pandas as pd
 import pytest
-from conftest import REPO, copy_workflow, job_counts, snakemake
+from workflow_helpers import REPO, copy_workflow, job_counts, snakemake
 
 from a2.experiments.batches import train_groups
 from a2.experiments.spec import load

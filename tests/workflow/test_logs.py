@@ -4,7 +4,7 @@ after a dated separator."""
 
 import sys
 
-from conftest import put_first_on_path, snakemake
+from workflow_helpers import put_first_on_path, snakemake
 
 NO_PROFILE = ("--workflow-profile", "none")
 SEPARATOR = ": a2 train, attempt started ==="

@@ -2,7 +2,7 @@
 
 import re
 
-from conftest import REPO
+from workflow_helpers import REPO
 
 
 def _rows(md: str) -> dict[str, list[str]]:

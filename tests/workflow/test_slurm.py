@@ -22,7 +22,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 import yaml
-from conftest import REPO, copy_workflow, snakemake
+from workflow_helpers import REPO, copy_workflow, snakemake
 
 from a2.experiments.batches import TrainGroup, train_groups
 from a2.experiments.estimates import read_cost_table, runtime_minutes
