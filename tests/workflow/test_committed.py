@@ -35,7 +35,7 @@ def redraw_without_training(wd, target: str, *cfg: str) -> dict:
 
 
 @pytest.mark.parametrize("panel,task,epochs", [("fig4a", "griddoorkey15", 31), ("fig4b", "griddoorkey25", 51),
-                                               ("fig3a", "griddoorkey25", 51)])
+                                               ("fig3a", "griddoorkey25", 51), ("fig3d", "griddoorkey25", 51)])
 def test_paper_panel_redraws_from_the_committed_runs_without_training(tmp_path, spec, panel, task, epochs):
     runs = spec.panel_runs(spec.panel(panel), [11, 22, 33, 44, 55])
     wd = workflow_with_committed(tmp_path, runs, "paper", task)
@@ -66,21 +66,6 @@ def test_the_superseded_early_robot_runs_are_stale_under_todays_settings():
         # without AE; the ADAE runs differ in nothing but the rule their AE read
         then = identity(info["task"], info["agent"], info["scale"], info["seed"], info["eta"], tau, substeps=20)
         assert {k: v for k, v in then.items() if k != "success_rule"} == info["identity"], path
-
-
-def test_partial_fig3d_redraws_from_the_committed_runs_without_training(tmp_path, spec):
-    """Fig. 3d at paper scale is committed in part (tau_S 0.1 and 0.3 at 5 seeds, 0.5 and 0.7
-    at 4, 0.9 and 1 at 3): with allow_partial it plans no training and draws every committed
-    epoch of every committed run."""
-    runs = [r for r in spec.panel_runs(spec.panel("fig3d"), [11, 22, 33, 44, 55])
-            if (REPO / r.progress("paper")).exists()]
-    assert len(runs) >= 26, "fig3d: tau_S 0.1 and 0.3 at 5 seeds, 0.5 to 1 at 4"
-    wd = workflow_with_committed(tmp_path, runs, "paper", "griddoorkey25")
-    cfg = ("--config", "allow_partial=true")
-    redraw_without_training(wd, "fig3d", *cfg)
-    assert (wd / "figures/paper/fig3d.png").stat().st_size > 10_000
-    tidy = (wd / "results/paper/tidy/fig3d.csv").read_text().splitlines()
-    assert len(tidy) == 1 + len(runs) * 51
 
 
 EARLY_COMPLETE = [("fig4d", "chestpush", 3), ("fig4e", "chestpickandplace", 2), ("fig4f", "blockstack", 2),
