@@ -69,7 +69,8 @@ def test_the_superseded_early_robot_runs_are_stale_under_todays_settings():
 
 
 EARLY_COMPLETE = [("fig4d", "chestpush", 3), ("fig4e", "chestpickandplace", 2), ("fig4f", "blockstack", 2),
-                  ("fig4g", "chestpush", 3), ("fig4h", "chestpickandplace", 2)]
+                  ("fig4g", "chestpush", 3), ("fig4h", "chestpickandplace", 2),
+                  ("fig4i", "blockstack", 2)]
 """The early robot panels that hold all three variants at seed 11 (panel, task, epochs)."""
 
 
