@@ -66,10 +66,12 @@ figures:
     # Not a figure of the paper: the demonstration-guided test success of every subgoal
     # (guide [0..i], the rates S that adaptive exploration reads), from the same runs as Fig. 4.
     title: 'Demonstration-guided success per subgoal (the rates S of adaptive exploration)'
-    columns: 2
+    columns: 3             # laid out as Fig. 4 d-i: the DDPG row (a-c), then the SAC row (d-f)
     legend: name
     panels:
       a: {task: chestpush,         agent: ddpg, study: subgoals, variants: [vanilla, adae]}
-      b: {task: chestpush,         agent: sac,  study: subgoals, variants: [vanilla, adae]}
-      c: {task: chestpickandplace, agent: ddpg, study: subgoals, variants: [vanilla, adae]}
-      d: {task: blockstack,        agent: ddpg, study: subgoals, variants: [vanilla, adae]}
+      b: {task: chestpickandplace, agent: ddpg, study: subgoals, variants: [vanilla, adae]}
+      c: {task: blockstack,        agent: ddpg, study: subgoals, variants: [vanilla, adae]}
+      d: {task: chestpush,         agent: sac,  study: subgoals, variants: [vanilla, adae]}
+      e: {task: chestpickandplace, agent: sac,  study: subgoals, variants: [vanilla, adae]}
+      f: {task: blockstack,        agent: sac,  study: subgoals, variants: [vanilla, adae]}

@@ -18,8 +18,8 @@ def test_default_dry_run_plans_255_training_runs(workdir):
     proc = snakemake(workdir, "-n", *NO_PROFILE)
     counts = job_counts(proc.stdout)
     assert counts["train"] == 51  # batch: variant -> one job per task/agent/variant, 5 seeds each
-    # 15 panels of Figs. 3 and 4, 4 subgoals panels that reuse Fig. 4's runs
-    assert counts["plot_panel"] == 19 and counts["plot_figure"] == 3
+    # 15 panels of Figs. 3 and 4, 6 subgoals panels that reuse Fig. 4's runs
+    assert counts["plot_panel"] == 21 and counts["plot_figure"] == 3
     assert "255 training runs planned by this invocation, in 51 train job(s)" in proc.stdout
     assert "--config scale=quick" in proc.stdout  # paper scale suggests a first look
     assert proc.stdout.count("training runs planned") == 1
