@@ -36,7 +36,10 @@ def test_install_command_names_the_index_of_the_pinned_cpu_torch():
 def test_first_job_finishes_on_a_laptop_and_paper_scale_goes_to_the_cluster():
     jobs = [c for c in _quickstart() if c.startswith("snakemake")]
     assert jobs[0] == "snakemake -j2 --config scale=quick"
-    assert "snakemake -j2 fig4a fig4b fig3a" in jobs
+    # the redraw line names every paper-scale panel committed under figures/paper/
+    committed = {f.stem for f in (REPO / "figures" / "paper").glob("fig*.png")}
+    redraw = [j for j in jobs if j.startswith("snakemake -j2 fig")]
+    assert len(redraw) == 1 and set(redraw[0].split()[2:]) == committed, (redraw, sorted(committed))
     assert "snakemake --profile profiles/slurm" in jobs and "snakemake -j2" not in jobs  # no paper run by surprise
     for job in jobs:  # targets before --config: after it they are read as config values
         words = job.split()
