@@ -14,7 +14,8 @@ pytestmark = pytest.mark.skipif(shutil.which("git") is None or not (REPO / ".git
 
 RUN = "runs/chestpush-ddpg/eta0.75-tau0.3/seed11"
 KEPT = [f"results/{s}/{f}" for s in ("paper", "early")
-        for f in (f"{RUN}/progress.csv", f"{RUN}/run.json", "ceiling/chestpush.json", "claims.md", "stats.md")]
+        for f in (f"{RUN}/progress.csv", f"{RUN}/run.json", "ceiling/chestpush.json", "claims.md", "stats.md",
+                  "cost.md")]
 KEPT += ["figures/paper/fig4a.png", "figures/early/fig4d.pdf", "figures/paper/tasks/chestpush_strip.png"]
 SUPERSEDED = "results/superseded/early-25hz-last-step"
 KEPT += [f"{SUPERSEDED}/{RUN}/progress.csv", f"{SUPERSEDED}/{RUN}/run.json", f"{SUPERSEDED}/ceiling/chestpush.json",

@@ -4,7 +4,10 @@ projected paper-scale total.
 
 Measured per run: the last ``wall_s`` of its progress.csv (the wall time of the batch it
 was trained in) x threads / the batch's size (run.json ``batch.size``), i.e. the run's
-share of the batch's core time; peak memory likewise from run.json where recorded.
+share of the batch's core time; peak memory likewise from run.json where recorded. Divided
+by the run's epochs it is the measured core-seconds per run-epoch, printed beside the cost
+table's solo seconds per paper epoch: their ratio is what batching and the machine made of
+the table's estimate.
 """
 
 from __future__ import annotations
@@ -31,8 +34,8 @@ def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.Dat
         size = int((info.get("batch") or {}).get("size", 1))
         rss = (info.get("finished") or {}).get("peak_rss_mb_per_run", float("nan"))
         rows.append(dict(task=task, agent=agent, seconds=float(p["wall_s"].iloc[-1]) / size,
-                         max_rss_mb=float(rss)))
-    df = pd.DataFrame(rows, columns=["task", "agent", "seconds", "max_rss_mb"])
+                         epochs=len(p), max_rss_mb=float(rss)))
+    df = pd.DataFrame(rows, columns=["task", "agent", "seconds", "epochs", "max_rss_mb"])
     df["core_hours"] = df["seconds"] * threads / 3600.0
     return df
 
@@ -43,6 +46,9 @@ def _pair_row(task: str, agent: str, n: int, m: pd.DataFrame, scale: str, table:
     table's estimate at every scale (paper-sized epochs derived from the paper row)."""
     row = dict(task=task, agent=agent, runs_in_grid=n, measured_scale=scale, measured_runs=len(m),
                measured_s_per_run=m.seconds.mean() if len(m) else float("nan"),
+               measured_s_per_run_epoch=m.seconds.sum() / m.epochs.sum() if len(m) else float("nan"),
+               paper_s_per_epoch_table=(cost_row(table, task, agent, "paper") or {}).get(
+                   "seconds_per_epoch", float("nan")),
                measured_core_hours=m.core_hours.sum() if len(m) else float("nan"),
                measured_max_rss_mb=m.max_rss_mb.max() if len(m) else float("nan"))
     for s in SCALES:
@@ -83,15 +89,19 @@ def markdown(df: pd.DataFrame, totals: dict[str, float], scale: str, have_table:
            "Estimated = seconds_per_run from config/cost_table.csv x runs in the grid.", ""]
     if not have_table:
         out += ["config/cost_table.csv is missing: estimates are unavailable.", ""]
-    out += ["| task | agent | runs | measured s/run | measured core-h | smoke core-h (est.) | "
-            "quick core-h (est.) | paper core-h (est.) |", "|---|---|---|---|---|---|---|---|"]
+    out += ["Per run-epoch: the measured core-seconds (batch shares) against the table's seconds per "
+            "paper epoch of a solo run.", ""]
+    out += ["| task | agent | runs | measured runs | measured s/run | measured core-s per run-epoch | "
+            "table s per paper epoch (solo) | measured core-h | smoke core-h (est.) | quick core-h (est.) | "
+            "paper core-h (est.) |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for _, r in df.iterrows():
-        out.append(f"| {r.task} | {r.agent} | {r.runs_in_grid} | {f(r.measured_s_per_run, 1)} | "
-                   f"{f(r.measured_core_hours, 3)} | {f(r.smoke_core_hours_table)} | "
-                   f"{f(r.quick_core_hours_table)} | {f(r.paper_core_hours_table)} |")
-    out.append(f"| **total** | | {int(df.runs_in_grid.sum())} | | {f(totals['measured_core_hours'], 3)} | "
-               f"{f(totals['smoke_core_hours_table'])} | {f(totals['quick_core_hours_table'])} | "
-               f"{f(totals['paper_core_hours_table'])} |")
+        out.append(f"| {r.task} | {r.agent} | {r.runs_in_grid} | {r.measured_runs} | "
+                   f"{f(r.measured_s_per_run, 1)} | {f(r.measured_s_per_run_epoch, 1)} | "
+                   f"{f(r.paper_s_per_epoch_table, 1)} | {f(r.measured_core_hours, 3)} | "
+                   f"{f(r.smoke_core_hours_table)} | {f(r.quick_core_hours_table)} | {f(r.paper_core_hours_table)} |")
+    out.append(f"| **total** | | {int(df.runs_in_grid.sum())} | {int(df.measured_runs.sum())} | | | | "
+               f"{f(totals['measured_core_hours'], 3)} | {f(totals['smoke_core_hours_table'])} | "
+               f"{f(totals['quick_core_hours_table'])} | {f(totals['paper_core_hours_table'])} |")
     paper = totals["paper_core_hours_table"]
     n = int(df.runs_in_grid.sum())
     out += ["", f"Projected paper-scale total for these {n} runs: "

@@ -20,11 +20,20 @@ def test_cost_table(tree, spec):
     info.write_text(json.dumps({"batch": {"size": 3}, "finished": {"peak_rss_mb_per_run": 250.0}}))
     one = cost.measured(done[:1], threads=1)
     assert one.seconds.iloc[0] == pytest.approx(2.0) and one.max_rss_mb.iloc[0] == 250.0
-    table = {(t, a, "paper"): {"seconds_per_run": 3600.0} for t, a in {(r.task, r.agent) for r in runs}}
+    table = {(t, a, "paper"): {"seconds_per_run": 3600.0, "seconds_per_epoch": 120.0}
+             for t, a in {(r.task, r.agent) for r in runs}}
     df, totals = cost.cost_tables(runs, "smoke", measured, table, 1)
+    # per run-epoch: the measured core-seconds (6 s over 4 epochs) beside the table's solo epoch
+    assert np.allclose(df.measured_s_per_run_epoch, 1.5) and np.allclose(df.paper_s_per_epoch_table, 120.0)
+    shared = cost.cost_tables(runs, "smoke", cost.measured(done, threads=1), table, 1)[0]
+    row = shared[(shared.task == runs[0].task) & (shared.agent == runs[0].agent)].iloc[0]
+    same_pair = sum((r.task, r.agent) == (runs[0].task, runs[0].agent) for r in runs)
+    # the 3-run batch's share (0.5 s per epoch) pooled with the pair's solo runs, weighted by epochs
+    assert row.measured_s_per_run_epoch == pytest.approx((2.0 + 6.0 * (same_pair - 1)) / (4 * same_pair))
     assert totals["paper_core_hours_table"] == pytest.approx(51.0)
     assert np.isnan(totals["quick_core_hours_table"])
     md = cost.markdown(df, totals, "smoke", True)
     assert "Projected paper-scale total for these 51 runs: 51 core-hours." in md
+    assert f"| {runs[1].task} | {runs[1].agent} | " in md and "| 1.5 | 120.0 |" in md
     assert estimate_core_hours(runs, "paper", table) == (pytest.approx(51.0), [])
     assert estimate_core_hours(runs, "quick", table)[0] is None
