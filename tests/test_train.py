@@ -107,7 +107,8 @@ def test_outputs_finished_rerun_and_config_mismatch(tmp_path, capsys):
     assert "torch" in info["versions"] and "git_commit" in info
     import torch  # the CPU that trained it: the kernels' path decides the floats' last bits
     assert info["cpu"]["torch_capability"] == torch.backends.cpu.get_cpu_capability()
-    assert set(info["cpu"]) == {"model", "vendor", "torch_capability"} and "cpu" not in info["identity"]
+    assert set(info["cpu"]) == {"model", "vendor", "torch_capability", "kernel_env"}
+    assert "cpu" not in info["identity"] and info["cpu_history"] == [{"from_epoch": 0, **info["cpu"]}]
     assert info["success_rule"] == "last_step" and "success_rule" not in info["identity"]
     capsys.readouterr()
     assert main(["train", *BASE, "--out", str(out)]) == 0

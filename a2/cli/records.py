@@ -12,7 +12,7 @@ from typing import Any
 from a2.runs import identity as run_identity
 from a2.runs.folder import RunFolder
 from a2.runs.progress import WALL_COLUMNS
-from a2.runs.provenance import code_history, cpu_description, versions
+from a2.runs.provenance import code_history, cpu_description, cpu_history, versions
 
 
 def task_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -39,6 +39,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
 
     u = trainer.runs[0].u
     cfg = run_loop_config(args, f.spec)
+    here_cpu = cpu_description()
     return {
         "identity": f.ident,
         "task": args.task, "agent": args.agent, "eta": f.spec.eta, "tau": f.spec.tau, "seed": f.spec.seed,
@@ -58,7 +59,8 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
         "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
         "versions": versions(), "git_commit": here["git_commit"], "git_dirty": here["git_dirty"],
         "code_digest": here["code_digest"],
-        "command": sys.argv, "host": platform.node(), "cpu": cpu_description(),
+        "command": sys.argv, "host": platform.node(), "cpu": here_cpu,
         "wall_columns": list(WALL_COLUMNS), "resumed_from_epoch": resumed,
         "code_history": code_history(f, resumed, here),
+        "cpu_history": cpu_history(f, resumed, here_cpu),
     }

@@ -128,11 +128,20 @@ def versions() -> dict[str, str]:
     return out
 
 
-def cpu_description() -> dict[str, str]:
-    """The CPU that trains now: model and vendor (Linux's /proc/cpuinfo; "unknown" elsewhere)
-    and torch's kernel family. Float results are bit-stable only on one kernel path, and
-    torch's family name alone does not fix it: an AMD and an Intel AVX-512 machine drift
-    apart (tests/test_train.py, the committed-epoch test), so run.json records all three."""
+KERNEL_ENV = ("ATEN_CPU_CAPABILITY", "MKL_ENABLE_INSTRUCTIONS", "ONEDNN_MAX_CPU_ISA")
+"""Environment variables that choose the CPU kernels' instruction set below the machine's best
+(torch's vectorised ops, MKL's GEMMs, oneDNN): ``ATEN_CPU_CAPABILITY=avx2`` on an AVX-512
+machine gives different floats than the default path, so run.json records the ones set."""
+
+
+def cpu_description() -> dict[str, Any]:
+    """The CPU that trains now: model and vendor (Linux's /proc/cpuinfo; "unknown" elsewhere),
+    torch's kernel family and the ``KERNEL_ENV`` variables that are set. Float results are
+    bit-stable only on one kernel path, and torch's family name alone does not fix it: an AMD
+    and an Intel AVX-512 machine drift apart (tests/test_train.py, the committed-epoch test),
+    so run.json records all of them."""
+    import os
+
     import torch
 
     found = {"model name": "unknown", "vendor_id": "unknown"}
@@ -145,7 +154,55 @@ def cpu_description() -> dict[str, str]:
     except OSError:
         pass
     return {"model": found["model name"], "vendor": found["vendor_id"],
-            "torch_capability": str(torch.backends.cpu.get_cpu_capability())}
+            "torch_capability": str(torch.backends.cpu.get_cpu_capability()),
+            "kernel_env": {k: os.environ[k] for k in KERNEL_ENV if os.environ.get(k)}}
+
+
+def cpu_history(f: "RunFolder", resumed: int, here: dict[str, Any]) -> list[dict[str, Any]]:
+    """Which CPU kernels trained which epochs: ``[{"from_epoch": e, **cpu_description()}, ...]``,
+    one entry per start whose kernel path is new (as ``code_history`` is for the code).
+
+    A run resumed on another CPU, or without the ``KERNEL_ENV`` settings it began with, goes on
+    from the same checkpoint but rounds differently from then on, so its later epochs are not
+    the uninterrupted run's: that start is added and warned about. A description written before
+    this field existed gives its last start's ``cpu`` (or nothing, before ``cpu`` was recorded)."""
+    history: list[dict[str, Any]] = []
+    if resumed and f.info_file.exists():
+        try:
+            old = json.loads(f.info_file.read_text())
+            history = old.get("cpu_history") or ([{"from_epoch": int(old.get("resumed_from_epoch", 0)),
+                                                   **old["cpu"]}] if isinstance(old.get("cpu"), dict) else [])
+        except (OSError, ValueError, AttributeError, TypeError):
+            history = []
+    history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
+    if not history:
+        return [{"from_epoch": resumed, **here}]
+    changed = kernel_path_changes(history[-1], here)
+    if changed:
+        _warn_cpu_changed(f, resumed, changed)
+        history.append({"from_epoch": resumed, **here})
+    return history
+
+
+def kernel_path_changes(before: dict[str, Any], now: dict[str, Any]) -> list[str]:
+    """``field: before -> now`` for each recorded field of the kernel path that differs; a field
+    the earlier entry lacks (recorded by older code) is not judged."""
+    return [f"{k}: {before[k]!r} -> {now[k]!r}" for k in ("model", "vendor", "torch_capability", "kernel_env")
+            if k in before and k in now and before[k] != now[k]]
+
+
+def _warn_cpu_changed(f: "RunFolder", resumed: int, changed: list[str]) -> None:
+    key = ("cpu", tuple(changed))
+    if key in _warned:
+        print(f"a2 train: warning: {f.path} too (same change of CPU kernels as {_warned[key]})",
+              file=sys.stderr, flush=True)
+        return
+    _warned[key] = f.path
+    print(f"a2 train: warning: {f.path} was trained up to epoch {resumed} on other CPU kernels "
+          f"({'; '.join(changed)}). It resumes exactly from its checkpoint, but its later epochs "
+          "round differently from an uninterrupted run's (run.json's cpu_history lists both); to "
+          "keep one kernel path, resume on the same CPU kind with the same "
+          f"{' / '.join(KERNEL_ENV)} settings.", file=sys.stderr, flush=True)
 
 
 def peak_rss_mb() -> float:
