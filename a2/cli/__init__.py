@@ -10,6 +10,7 @@ import argparse
 import importlib
 import sys
 
+from a2 import numerics
 from a2.errors import UsageError
 
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -17,6 +18,9 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "render": ("a2.render", "write PNG snapshots of a solved episode of a task"),
     "ceiling": ("a2.cli.ceiling", "success shares of the scripted solver and of random play"),
     "status": ("a2.cli.status", "one table of every run under a results folder: finished, running, resumable"),
+    "verify": ("a2.cli.verify", "re-train a committed run's first epochs and compare them with its rows"),
+    "fingerprint": ("a2.cli.fingerprint", "a few training steps of every agent as digests: does this CPU "
+                                          "compute what another did?"),
 }
 
 
@@ -38,9 +42,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     try:
+        numerics.pin()  # before any module that loads torch or numpy (a2/numerics.py says why)
         args = build_parser(command if command in SUBCOMMANDS else None).parse_args(argv)
         return int(importlib.import_module(args._module).run(args) or 0)
-    except UsageError as err:  # raised outside a subcommand's own handling (e.g. A2_TASK_MODULES)
+    except (UsageError, numerics.NumericsError) as err:  # raised outside a subcommand's own handling (e.g. A2_TASK_MODULES)
         print(f"{'a2 ' + command if command else 'a2'}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

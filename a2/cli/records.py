@@ -9,6 +9,7 @@ import platform
 import sys
 from typing import Any
 
+from a2 import numerics
 from a2.runs import identity as run_identity
 from a2.runs.folder import RunFolder
 from a2.runs.progress import WALL_COLUMNS
@@ -59,7 +60,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
         "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
         "versions": versions(), "git_commit": here["git_commit"], "git_dirty": here["git_dirty"],
         "code_digest": here["code_digest"],
-        "command": sys.argv, "host": platform.node(), "cpu": here_cpu,
+        "command": sys.argv, "host": platform.node(), "cpu": here_cpu, "numerics": numerics.describe(),
         "wall_columns": list(WALL_COLUMNS), "resumed_from_epoch": resumed,
         "code_history": code_history(f, resumed, here),
         "cpu_history": cpu_history(f, resumed, here_cpu),

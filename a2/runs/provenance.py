@@ -15,6 +15,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from a2 import numerics
+
 if TYPE_CHECKING:
     from a2.runs.folder import RunFolder
 
@@ -128,18 +130,17 @@ def versions() -> dict[str, str]:
     return out
 
 
-KERNEL_ENV = ("ATEN_CPU_CAPABILITY", "MKL_ENABLE_INSTRUCTIONS", "ONEDNN_MAX_CPU_ISA")
-"""Environment variables that choose the CPU kernels' instruction set below the machine's best
-(torch's vectorised ops, MKL's GEMMs, oneDNN): ``ATEN_CPU_CAPABILITY=avx2`` on an AVX-512
-machine gives different floats than the default path, so run.json records the ones set."""
+KERNEL_ENV = (numerics.MODE_VAR, *numerics.PINNED)
+"""Environment variables that choose the CPU kernels' code path (``a2.numerics``): the same run
+on other settings gives other floats, so run.json records the ones set."""
 
 
 def cpu_description() -> dict[str, Any]:
-    """The CPU that trains now: model and vendor (Linux's /proc/cpuinfo; "unknown" elsewhere),
-    torch's kernel family and the ``KERNEL_ENV`` variables that are set. Float results are
-    bit-stable only on one kernel path, and torch's family name alone does not fix it: an AMD
-    and an Intel AVX-512 machine drift apart (tests/test_train.py, the committed-epoch test),
-    so run.json records all of them."""
+    """The CPU that trains now: model, vendor and feature flags (Linux's /proc/cpuinfo;
+    "unknown" and none elsewhere), torch's kernel family and the ``KERNEL_ENV`` variables that
+    are set. Float results are bit-stable only on one kernel path, which the pinned numerics
+    (``a2.numerics``) make the same on every x86-64 CPU with AVX2 and FMA; run.json records
+    all of these so that a difference can be traced to its machine."""
     import os
 
     import torch
@@ -154,6 +155,7 @@ def cpu_description() -> dict[str, Any]:
     except OSError:
         pass
     return {"model": found["model name"], "vendor": found["vendor_id"],
+            "flags": " ".join(sorted(numerics.cpu_flags())),
             "torch_capability": str(torch.backends.cpu.get_cpu_capability()),
             "kernel_env": {k: os.environ[k] for k in KERNEL_ENV if os.environ.get(k)}}
 
