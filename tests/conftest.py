@@ -1,8 +1,14 @@
 """Test-wide set-up: the toy tasks of ``a2.envs.toy`` (``pointgrid``, ``pointreach``) are
 registered here, in this process and, through ``A2_TASK_MODULES``, in every ``a2`` command a
-test starts as a subprocess; outside the tests the registry holds the paper's tasks only."""
+test starts as a subprocess; outside the tests the registry holds the paper's tasks only. The
+numerics are pinned first, so that tests calling ``a2.cli.main`` in this process compute what
+the command computes."""
 
 import os
+
+from a2 import numerics
+
+numerics.pin()  # as every a2 command does, before numpy and torch load (a2/numerics.py)
 
 import a2.envs.toy  # noqa: F401  (registers the toy tasks)
 

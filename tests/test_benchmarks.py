@@ -34,6 +34,7 @@ def test_bench_cost_writes_the_cost_table(tmp_path):
 @pytest.mark.parametrize("script,args", [
     ("bench_agents.py", ["--iters", "3"]),
     ("bench_batched.py", ["--sizes", "2", "--cycles", "1", "--warmup", "0", "--agents", "dqn"]),
+    ("bench_numerics.py", ["--sizes", "1", "--cycles", "1", "--warmup", "0", "--agents", "dqn"]),
     ("bench_griddoorkey.py", ["--sizes", "15", "--steps", "200", "--episodes", "2", "--resets", "5"]),
     ("bench_robot.py", ["--episodes", "1", "--steps", "20", "--tasks", "chestpush"]),
     ("bench_denormal.py", ["--runs", "2", "--steps", "3", "--reps", "1"]),
@@ -109,27 +110,46 @@ def test_bench_gpu_runs_every_part_at_a_tiny_size_on_the_cpu(tmp_path):
     assert json.loads((tmp_path / "again.json").read_text())["projection"] == got["projection"]
 
 
-def test_bench_gpu_tolerance_fails_tf32_sized_errors():
-    """The device tolerance (10x the float32-float64 gap) rejects what TF32 products would do:
-    inputs rounded at 2^-11 move the update and the losses by far more than the tolerance."""
-    import numpy as np
+TF32_MARGINS = """
+import importlib.util, json, sys
+import numpy as np, torch
+torch.set_num_threads(1)
+spec = importlib.util.spec_from_file_location("bench_gpu", sys.argv[1])
+bench = importlib.util.module_from_spec(spec); spec.loader.exec_module(bench)
+out = {}
+for name in ("dqn", "ddpg", "sac"):
+    cpu, f64, rough = (bench.build_agent(name, 1, "cpu") for _ in range(3))
+    bench.to_float64(f64)
+    start = bench.weights(cpu)
+    batches = [bench.replay_batch(cpu, 100 + i) for i in range(2)]
+    noise = np.random.default_rng(0)
+    blurred = [{k: (v * (1 + 2**-11 * noise.standard_normal(v.shape))).astype(np.float32)
+                if k in ("obs", "next_obs", "goal") else v for k, v in b.items()} for b in batches]
+    l_cpu, l_64 = bench.take_steps(cpu, batches, False), bench.take_steps(f64, batches, True)
+    l_rough = bench.take_steps(rough, blurred, False)
+    w = bench.weights(cpu)
+    out[name] = {"update": bench.update_gap(w, bench.weights(rough), start) / (10 * bench.update_gap(w, bench.weights(f64), start)),
+                 "loss": bench.loss_gap(l_cpu, l_rough, True) / (10 * bench.loss_gap(l_cpu, l_64, True))}
+print(json.dumps(out))
+"""
 
-    bench = load_bench_gpu()
-    for name in ("dqn", "ddpg", "sac"):
-        cpu, f64, rough = (bench.build_agent(name, 1, "cpu") for _ in range(3))
-        bench.to_float64(f64)
-        start = bench.weights(cpu)
-        batches = [bench.replay_batch(cpu, 100 + i) for i in range(2)]
-        noise = np.random.default_rng(0)
-        blurred = [{k: (v * (1 + 2**-11 * noise.standard_normal(v.shape))).astype(np.float32)
-                    if k in ("obs", "next_obs", "goal") else v for k, v in b.items()} for b in batches]
-        l_cpu, l_64 = bench.take_steps(cpu, batches, False), bench.take_steps(f64, batches, True)
-        l_rough = bench.take_steps(rough, blurred, False)
-        w = bench.weights(cpu)
-        tol_update = 10 * bench.update_gap(w, bench.weights(f64), start)  # bench_gpu's --factor 10
-        tol_loss = 10 * bench.loss_gap(l_cpu, l_64, True)
-        assert bench.update_gap(w, bench.weights(rough), start) > 2 * tol_update, name
-        assert bench.loss_gap(l_cpu, l_rough, True) > 2 * tol_loss, name
+
+def test_bench_gpu_tolerance_fails_tf32_sized_errors():
+    """The device tolerance (10x the float32-float64 gap, bench_gpu's --factor 10) rejects what
+    TF32 products would do: inputs rounded at 2^-11 move the update and the losses by more than
+    twice the tolerance. Measured as bench_gpu runs, on the CPU's native paths (it is not an
+    a2 command, so the numerics are not pinned for it; MKL's SSE2 branch widens the float32
+    gap, and with it the tolerance), in a process of its own."""
+    import os
+
+    from a2 import numerics
+
+    env = {k: v for k, v in os.environ.items() if k not in numerics.PINNED}
+    got = subprocess.run([sys.executable, "-c", TF32_MARGINS, str(BENCH / "bench_gpu.py")], env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert got.returncode == 0, got.stderr[-3000:]
+    for name, margin in json.loads(got.stdout.strip().splitlines()[-1]).items():
+        assert margin["update"] > 2 and margin["loss"] > 2, (name, margin)
 
 
 def test_bench_gpu_sizes_and_cpu_work_cover_the_paper():

@@ -17,6 +17,8 @@ KEPT = [f"results/{s}/{f}" for s in ("paper", "early")
         for f in (f"{RUN}/progress.csv", f"{RUN}/run.json", "ceiling/chestpush.json", "claims.md", "stats.md",
                   "cost.md")]
 KEPT += ["figures/paper/fig4a.png", "figures/early/fig4d.pdf", "figures/paper/tasks/chestpush_strip.png"]
+INCOMING = "results/incoming/paper"
+KEPT += [f"{INCOMING}/{RUN}/progress.csv", f"{INCOMING}/{RUN}/run.json", "results/incoming/README.md"]
 SUPERSEDED = "results/superseded/early-25hz-last-step"
 KEPT += [f"{SUPERSEDED}/{RUN}/progress.csv", f"{SUPERSEDED}/{RUN}/run.json", f"{SUPERSEDED}/ceiling/chestpush.json",
          f"{SUPERSEDED}/README.md", "figures/superseded/early-25hz-last-step/fig4d.png"]
@@ -24,7 +26,8 @@ IGNORED = [f"results/{s}/{f}" for s in ("paper", "early")
            for f in (f"{RUN}/checkpoint.pt", f"{RUN}/progress.partial.csv", f"{RUN}/train.lock",
                      f"{RUN}/checkpoint.broken-20261214T000000Z.pt", "logs/train/x.log", "tidy/fig4a.csv",
                      "fig4.csv", "claims.html")]
-IGNORED += [f"{SUPERSEDED}/{RUN}/checkpoint.pt", f"{SUPERSEDED}/logs/train/x.log",
+IGNORED += [f"{INCOMING}/{RUN}/checkpoint.pt", f"{INCOMING}/{RUN}/progress.partial.csv",
+            f"{SUPERSEDED}/{RUN}/checkpoint.pt", f"{SUPERSEDED}/logs/train/x.log",
             "results/quick/runs/x/progress.csv", "results/smoke/claims.md", "figures/quick/fig4a.png",
             "figures/paper/tasks/chestpush_step09.png",
             # the README's examples: a2 train --out runs/..., snakemake --report report.html

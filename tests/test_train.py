@@ -11,8 +11,6 @@ import time
 from pathlib import Path
 from types import SimpleNamespace
 
-import numpy as np
-
 import pytest
 
 from a2.cli import main
@@ -107,7 +105,8 @@ def test_outputs_finished_rerun_and_config_mismatch(tmp_path, capsys):
     assert "torch" in info["versions"] and "git_commit" in info
     import torch  # the CPU that trained it: the kernels' path decides the floats' last bits
     assert info["cpu"]["torch_capability"] == torch.backends.cpu.get_cpu_capability()
-    assert set(info["cpu"]) == {"model", "vendor", "torch_capability", "kernel_env"}
+    assert set(info["cpu"]) == {"model", "vendor", "flags", "torch_capability", "kernel_env"}
+    assert info["numerics"]["settings"]["A2_NUMERICS"] == "pinned"
     assert "cpu" not in info["identity"] and info["cpu_history"] == [{"from_epoch": 0, **info["cpu"]}]
     assert info["success_rule"] == "last_step" and "success_rule" not in info["identity"]
     capsys.readouterr()
@@ -699,78 +698,6 @@ def test_committed_runs_keep_their_identity():
         assert records.identity(args, spec) == info["identity"], path
 
 
-COMMITTED_CPU_KERNELS = ("AVX512", "GenuineIntel")
-"""torch's CPU capability (torch.backends.cpu.get_cpu_capability) and the CPU vendor where the
-committed runs trained. The family alone does not pin the kernels: on an AMD EPYC with
-AVX-512 (2026-12-19) this epoch came out within the tolerance below but not equal
-(demo_success_2 0.2 against 0.5, loss_critic 0.261 against 0.280), while the Intel
-machines the runs were made on reproduced it exactly. (Runs record their CPU since:
-run.json's ``cpu``.)"""
-
-
-GOLDEN_TOLERANCE = {"rate": 0.35, "loss_critic": 0.25, "steps": 0.01}
-"""Where the CPU kernels or torch differ from the committed runs' (floats then take other
-paths and the runs drift apart): success rates within 0.35 absolute (measured on AVX2 with
-torch 2.13.0: 0.30 at most, demo_success_2 0.200 against 0.500, from 30 test episodes each),
-the critic loss within 25 % (measured 7 %), env steps and buffer size within 1 % (measured
-equal), the budget columns exact, and the adaptive-exploration columns exactly what Eqs. 4
-and 1 make of the run's own rates."""
-
-
-def _committed_first_epoch(tmp_path):
-    """Train the first paper epoch of the committed GridDoorKey15 ADAE seed-11 run here."""
-    committed = Path(__file__).resolve().parents[1] / "results/paper/runs/griddoorkey15-dqn/eta0.75-tau0.3/seed11"
-    out = tmp_path / "run"
-    assert main(["train", "--task", "griddoorkey15", "--agent", "dqn", "--eta", "0.75", "--tau", "0.3",
-                 "--seed", "11", "--scale", "quick", "--epochs", "1", "--out", str(out)]) == 0
-    recorded = json.loads((committed / "run.json").read_text())["versions"]["torch"]
-    return read(out / "progress.csv")[0], read(committed / "progress.csv")[0], recorded
-
-
-def _assert_within_golden_tolerance(ours: dict, theirs: dict) -> None:
-    from a2.explore import eq1_dqn_epsilon, eq4_polyak_success
-
-    tol = GOLDEN_TOLERANCE
-    assert (ours["epoch"], ours["grad_steps"]) == (theirs["epoch"], theirs["grad_steps"])
-    for key in ("env_steps", "buffer_size"):
-        assert abs(float(ours[key]) / float(theirs[key]) - 1) <= tol["steps"], key
-    rates = [k for k in theirs if k == "test_success" or k.startswith("demo_success_")]
-    assert {k: abs(float(ours[k]) - float(theirs[k])) for k in rates if
-            abs(float(ours[k]) - float(theirs[k])) > tol["rate"]} == {}
-    assert abs(float(ours["loss_critic"]) / float(theirs["loss_critic"]) - 1) <= tol["loss_critic"]
-    n = sum(k.startswith("demo_success_") for k in theirs)
-    demo = np.array([float(ours[f"demo_success_{i}"]) for i in range(n)])
-    ae = eq4_polyak_success(np.zeros(n), demo, 0.3)
-    np.testing.assert_allclose([float(ours[f"ae_rate_{i}"]) for i in range(n)], ae, atol=1e-12)
-    np.testing.assert_allclose([float(ours[f"eps_{i}"]) for i in range(n)], eq1_dqn_epsilon(ae), atol=1e-12)
-
-
-@pytest.mark.slow
-def test_this_code_reproduces_a_committed_paper_epoch(tmp_path):
-    """The first paper-scale epoch of a committed run (GridDoorKey15 ADAE, seed 11: 800 episodes,
-    32,000 gradient steps, 120 test episodes, a few minutes) comes out of this code with every
-    column equal, losses and adaptive-exploration rates included (wall_s aside), where torch
-    and its CPU kernels are those the committed runs trained with; elsewhere within
-    ``GOLDEN_TOLERANCE``. Any change that moves the numbers of the committed results fails
-    here first (on other kernels, any change that moves them by more than float drift does).
-    (quick's GridDoorKey15 runs are those runs' first 12 epochs; all 15 were measured
-    identical with the 12 committed rows.)"""
-    import torch
-
-    ours, theirs, recorded = _committed_first_epoch(tmp_path)
-    # columns added since (the release's success rule) are compared on their own: on the grid
-    # they equal ours for the final goal (docs/method.md section 9)
-    assert ours["release_test_success"] == ours["test_success"]
-    # float results are bit-stable for one torch build on one CPU kernel family only
-    from a2.runs.provenance import cpu_description
-
-    here = (torch.backends.cpu.get_cpu_capability(), cpu_description()["vendor"])
-    if here == COMMITTED_CPU_KERNELS and torch.__version__ == recorded:
-        assert {k: ours[k] for k in theirs} == theirs
-    else:
-        _assert_within_golden_tolerance(ours, theirs)
-
-
 @pytest.mark.parametrize("writer, code, fix", [
     ("write_torch", "ENOSPC", "free space on the disk that holds it"),   # a full disk at a checkpoint
     ("write_text", "EROFS", "make it writable again"),                     # a folder gone read-only
@@ -819,19 +746,3 @@ def test_the_first_line_comes_at_once_and_says_what_trains(tmp_path, capsys):
                      "(eta=0.5 tau=0.3 seed=11)")
 
 
-def test_the_golden_tolerance_passes_drift_and_catches_a_broken_epoch():
-    """The tolerance check on its own: the row this code trained on AVX2 kernels passes; the
-    same row with demonstrations that stopped working, or with its exploration rates off
-    Eq. 4, fails."""
-    committed = Path(__file__).resolve().parents[1] / "results/paper/runs/griddoorkey15-dqn/eta0.75-tau0.3/seed11"
-    theirs = read(committed / "progress.csv")[0]
-    drifted = {**theirs, "demo_success_1": "0.43333333333333335", "demo_success_2": "0.2",
-               "ae_rate_1": "0.13", "ae_rate_2": "0.06", "eps_1": "0.8765000000000001", "eps_2": "0.943",
-               "loss_critic": "0.2612821219489706"}  # measured on AVX2, torch 2.13.0, 18 Dec. 2026
-    _assert_within_golden_tolerance(drifted, theirs)
-    no_demos = {**drifted, "demo_success_1": "0.0", "demo_success_2": "0.0", "ae_rate_1": "0.0",
-                "ae_rate_2": "0.0", "eps_1": "1.0", "eps_2": "1.0"}
-    with pytest.raises(AssertionError):
-        _assert_within_golden_tolerance(no_demos, theirs)
-    with pytest.raises(AssertionError):
-        _assert_within_golden_tolerance({**drifted, "ae_rate_1": "0.2"}, theirs)

@@ -24,6 +24,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from a2.errors import UsageError
+
 PROBES = (("dqn", "griddoorkey15"), ("ddpg", "chestpush"), ("sac", "chestpush"))
 """(agent, task) of each probe: every agent, on the task of its paper panel."""
 
@@ -35,6 +37,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     what = p.add_mutually_exclusive_group(required=True)
     what.add_argument("--out", help="write this machine's fingerprint to FILE (JSON)")
     what.add_argument("--check", help="compare this machine's fingerprint with FILE")
+    p.add_argument("--probes", default=None, metavar="AGENT,...",
+                   help="only these agents' probes (default: all of " + ", ".join(a for a, _ in PROBES) +
+                        "); a quick check, or one under an emulator")
 
 
 def _digest(arrays) -> str:
@@ -91,8 +96,8 @@ def _state_arrays(state: Any) -> list:
     return []
 
 
-def fingerprint() -> dict[str, Any]:
-    """Every probe, with the CPU and the numerics that made them."""
+def fingerprint(agents: list[str] | None = None) -> dict[str, Any]:
+    """Every probe (or those of ``agents``), with the CPU and the numerics that made them."""
     import torch
 
     from a2 import numerics
@@ -102,15 +107,16 @@ def fingerprint() -> dict[str, Any]:
     flush_denormals()
     torch.set_num_threads(1)
     return {"cpu": cpu_description(), "numerics": numerics.describe(),
-            "probes": {f"{a}/{t}": probe(a, t) for a, t in PROBES}}
+            "probes": {f"{a}/{t}": probe(a, t) for a, t in PROBES if agents is None or a in agents}}
 
 
 def first_difference(want: dict[str, Any], got: dict[str, Any]) -> str | None:
-    """``probe: field: want -> got`` for the first field that differs, None when all agree."""
-    for name, w in want["probes"].items():
-        g = got["probes"].get(name)
-        if g is None:
-            return f"{name}: missing here"
+    """``probe: field: want -> got`` for the first field that differs, None when all of
+    ``got``'s probes agree (``got`` may hold fewer than ``want``)."""
+    for name, g in got["probes"].items():
+        if name not in want["probes"]:
+            return f"{name}: not in the committed fingerprint"
+        w = want["probes"][name]
         for j, (lw, lg) in enumerate(zip(w["losses"], g["losses"])):
             for k in lw:
                 if lw[k] != lg.get(k):
@@ -123,7 +129,12 @@ def first_difference(want: dict[str, Any], got: dict[str, Any]) -> str | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    got = fingerprint()
+    agents = None if args.probes is None else [a.strip() for a in args.probes.split(",") if a.strip()]
+    unknown = sorted(set(agents or ()) - {a for a, _ in PROBES})
+    if unknown or agents == []:
+        raise UsageError(f"--probes: unknown agent(s) {', '.join(unknown) or '(none given)'}; choose from "
+                         + ", ".join(a for a, _ in PROBES))
+    got = fingerprint(agents)
     if args.out:
         Path(args.out).write_text(json.dumps(got, indent=1) + "\n")
         print(f"a2 fingerprint: wrote {args.out} ({got['cpu']['model']})")
@@ -131,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
     want = json.loads(Path(args.check).read_text())
     diff = first_difference(want, got)
     if diff is None:
-        print(f"same: {len(want['probes'])} probes equal bit for bit on {got['cpu']['model']} "
+        n = len(got["probes"])
+        print(f"same: {n} probe{'s' if n != 1 else ''} equal bit for bit on {got['cpu']['model']} "
               f"(made on {want['cpu']['model']})")
         return 0
     print(f"a2 fingerprint: differs from {args.check} (made on {want['cpu']['model']}, numerics "

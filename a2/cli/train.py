@@ -136,7 +136,11 @@ def _run(args: argparse.Namespace, session: Session) -> int:
     resume(trainer, todo, states, done, loop_cfg)
     del states  # the trainer holds its own copies; these would double the memory of a resumed batch
     start_folders(args, trainer, todo, loop_cfg, device, done, session)
-    train_batch(trainer, todo, loop_cfg, session)
+    train_batch(trainer, todo, loop_cfg, session, until=getattr(args, "stop_after", None))
+    if not trainer.done():  # --stop-after: every run stays resumable, none is finished
+        print(f"a2 train: stopped after epoch {trainer.epoch}/{loop_cfg.epochs} (--stop-after); rerun "
+              "without it to go on", flush=True)
+        return 0
     with stop_deferred(raise_after=False):  # all runs finish together; nothing is left to lose
         finish(args, trainer, todo)
         for run_ in trainer.runs:

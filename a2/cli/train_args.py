@@ -42,6 +42,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--substeps", type=int, default=None,
                    help="robot tasks: physics steps of 2 ms per env step: 100 (default, the 2021 "
                         "release's 0.2 s) or 20 (0.04 s); recorded in run.json")
+    p.add_argument("--stop-after", type=int, default=None, metavar="N",
+                   help="stop once every run has finished epoch N, leaving them resumable "
+                        "(checkpoint.pt, progress.partial.csv; no progress.csv): what a2 verify uses")
     p.add_argument("--keep-checkpoint", action="store_true",
                    help="keep each run's checkpoint.pt after it has finished")
     p.add_argument("--restart", action="store_true",
@@ -83,6 +86,8 @@ def validate(args: argparse.Namespace) -> None:
         raise UsageError(f"--epochs must be at least 1, got {args.epochs}")
     if args.threads < 1:
         raise UsageError(f"--threads must be at least 1, got {args.threads}")
+    if getattr(args, "stop_after", None) is not None and args.stop_after < 1:
+        raise UsageError(f"--stop-after must be at least 1, got {args.stop_after}")
     check_substeps(args)
     chosen = [f for f, v in (("--seed", args.seed), ("--seeds", args.seeds), ("--run", args.run)) if v is not None]
     if len(chosen) > 1:

@@ -54,3 +54,29 @@ def rows_to_csv(rows: list[dict[str, Any]]) -> str:
         for r in rows:
             w.writerow([fmt(r.get(c, float("nan"))) for c in cols])
     return buf.getvalue()
+
+
+def read_rows(path) -> list[dict[str, str]]:
+    """progress.csv (or progress.partial.csv) as written: one dict of column -> text per row."""
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def first_difference(committed: list[dict[str, str]], retrained: list[dict[str, str]],
+                     epochs: int) -> str | None:
+    """Where the first ``epochs`` rows of two progress files differ, in any column but
+    ``WALL_COLUMNS``: ``"epoch E, column C: committed X, retrained Y"`` for the first one (by
+    epoch, then column order), None when they agree. Values are compared as the text written,
+    which is exact: floats are written as ``repr``, which reads back to the same bits."""
+    for e in range(epochs):
+        if e >= len(committed) or e >= len(retrained):
+            which = "committed" if e >= len(committed) else "retrained"
+            return f"epoch {e + 1}: the {which} run has only {min(len(committed), len(retrained))} rows"
+        a, b = committed[e], retrained[e]
+        for col in dict.fromkeys([*a, *b]):
+            if col in WALL_COLUMNS:
+                continue
+            if a.get(col) != b.get(col):
+                return (f"epoch {e + 1}, column {col}: committed {a.get(col, '(no such column)')!s}, "
+                        f"retrained {b.get(col, '(no such column)')!s}")
+    return None
