@@ -48,6 +48,15 @@ render: false
 # at once of --profile profiles/slurm). A working day by default; a dry run (-n) only warns.
 max_wall_hours: 8
 
+# Numerics of every training job (A2_NUMERICS, a2/numerics.py): pinned, the same floats on
+# every x86-64 CPU with AVX2 and FMA (1.2-1.6x the native time, benchmarks/bench_numerics.py),
+# or native, each library's fastest path for the CPU it finds (not reproducible elsewhere).
+numerics: pinned
+
+# `snakemake verify` (and verify_<panel>): how many first epochs of each finished run
+# `a2 verify` re-trains and compares with its committed rows.
+verify_epochs: 1
+
 # Threads per training run (the rule's `threads:`; also OMP/MKL threads).
 train_threads: 1
 

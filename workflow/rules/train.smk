@@ -50,6 +50,7 @@ for _g in TRAIN_GROUPS:
             runs=_g.run_flags(),
             task=_g.task,
             agent=_g.agent,
+            numerics=config["numerics"],
         threads: config["train_threads"]
         # longest first: with few cores (-j2) the long batches (e.g. quick's GridDoorKey15)
         # must not be left to the end, where they would run alone
@@ -65,7 +66,7 @@ for _g in TRAIN_GROUPS:
         shell:
             "ln -sfn $(basename {log} .log).history.log {log}; "
             "{{ echo \"=== $(date -u +%Y-%m-%dT%H:%M:%SZ) {rule}: a2 train, attempt started ===\"; "
-            "OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} "
+            "OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} A2_NUMERICS={params.numerics} "
             "a2 train --task {params.task} --agent {params.agent} {params.runs} "
             f"--scale {SCALE} " "--threads {threads} --out {params.out}; }} >> {log} 2>&1"
 

@@ -60,6 +60,15 @@ properties:
     type: number
     exclusiveMinimum: 0
     default: 8
+  numerics:
+    description: "A2_NUMERICS of every training job: pinned (the same floats on every x86-64 CPU with AVX2 and FMA) or native (each library's fastest path for this CPU; not reproducible elsewhere)"
+    enum: [pinned, native]
+    default: pinned
+  verify_epochs:
+    description: "how many first epochs of each finished run `snakemake verify` re-trains (a2 verify --epochs)"
+    type: integer
+    minimum: 1
+    default: 1
   train_threads:
     type: integer
     minimum: 1

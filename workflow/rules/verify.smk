@@ -1,0 +1,58 @@
+# Re-deriving committed runs. `snakemake -j2 verify` runs `a2 verify` on every finished run of
+# the scale's grid, `snakemake -j2 verify_<panel>` (verify_fig4a, ...) on one panel's: each
+# re-trains the run's first `verify_epochs` epochs in a temporary folder, under the numerics
+# its run.json records, and compares every column but wall_s with its progress.csv. A run that
+# reproduces gets results/<scale>/verify/<run>.txt holding "reproduced"; one that does not
+# fails its job, and its log says where it first differs (add --keep-going to try them all).
+# Runs that are not finished are left out, so nothing here ever trains a run.
+
+VERIFIABLE = {r.dir(SCALE).removeprefix(f"results/{SCALE}/runs/"): r for r in RUNS
+              if Path(r.progress(SCALE)).exists()}
+
+
+def verify_runtime(run_rel):
+    """Minutes for re-training verify_epochs of a run: that share of its solo estimate, + 10."""
+    from a2.config import loop_config
+
+    r = VERIFIABLE[run_rel]
+    share = config["verify_epochs"] / loop_config(r.task, SCALE).epochs
+    return 10 + int(train_runtime_of(r.task, r.agent, SCALE) * share)
+
+
+def verify_outputs(runs):
+    return [f"results/{SCALE}/verify/{rel}.txt" for rel, r in VERIFIABLE.items() if r in runs]
+
+
+rule verify_run:
+    input:
+        progress=ancient(f"results/{SCALE}/runs/{{run}}/progress.csv"),
+        info=ancient(f"results/{SCALE}/runs/{{run}}/run.json"),
+    output:
+        f"results/{SCALE}/verify/{{run}}.txt",
+    log:
+        f"results/{SCALE}/logs/verify/{{run}}.log",
+    params:
+        folder=lambda wc: f"results/{SCALE}/runs/{wc.run}",
+        epochs=config["verify_epochs"],
+    threads: config["train_threads"]
+    resources:
+        runtime=lambda wc: verify_runtime(wc.run),
+        mem_mb=config["mem_mb_train"],
+    shell:
+        "OMP_NUM_THREADS={threads} MKL_NUM_THREADS={threads} "
+        "a2 verify {params.folder} --epochs {params.epochs} > {output}.tmp 2> {log} && mv {output}.tmp {output}"
+
+
+rule verify:
+    """a2 verify on every finished run of the grid."""
+    input:
+        verify_outputs(list(VERIFIABLE.values())),
+
+
+for _panel in PANELS:
+
+    rule:
+        name:
+            f"verify_{_panel}"
+        input:
+            verify_outputs(panel_runs(_panel)),
