@@ -3,6 +3,7 @@ the cross-machine check: this CPU's fingerprint against the committed one."""
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -126,3 +127,20 @@ def test_one_probe_can_be_checked_alone():
                          capture_output=True, text=True)
     assert got.returncode == 0, got.stderr
     assert got.stdout.startswith("same: 1 probe equal bit for bit")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("qemu-x86_64") is None, reason="needs qemu-user (.ci/run installs it)")
+def test_an_emulated_intel_haswell_computes_the_committed_fingerprint_and_native_paths_do_not():
+    """Another vendor and ISA: QEMU answers CPUID as an Intel Haswell (AVX2, no AVX-512), so MKL,
+    OpenBLAS, numpy and torch dispatch as there. Pinned, the DQN probe (MKL's GEMMs decide it)
+    gives the committed bits; native, it does not (the control: the check can fail)."""
+    script = ROOT / "benchmarks" / "check_emulated_cpus.py"
+    lines = {}
+    for mode in ("pinned", "native"):
+        got = subprocess.run([sys.executable, str(script), "--models", "Haswell", "--probes", "dqn",
+                              "--numerics", mode], capture_output=True, text=True, timeout=900)
+        assert got.returncode == 0, got.stderr
+        lines[mode] = got.stdout.splitlines()[-1].split(None, 3)[-1]
+    assert lines["pinned"] == "same"
+    assert lines["native"].startswith("dqn/griddoorkey15: episode 1 loss_critic:"), lines["native"]
