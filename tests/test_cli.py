@@ -65,3 +65,18 @@ def test_unknown_status_folder_is_exit_2_without_traceback(tmp_path):
     proc = a2("status", str(tmp_path / "missing"))
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "is not a folder" in proc.stderr
+
+
+def test_only_computing_commands_stop_when_the_numerics_cannot_be_pinned(monkeypatch, capsys, tmp_path):
+    """numpy is loaded in this process: with another MKL_CBWR set, a2 train must stop (its numbers
+    would not be the pinned ones) while a2 status, which computes nothing, goes on."""
+    from a2.cli import main
+
+    monkeypatch.setenv("MKL_CBWR", "AUTO")
+    assert main(["train", "--task", "pointgrid", "--agent", "dqn", "--scale", "smoke",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert "loaded before the numerics were pinned" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+    monkeypatch.setenv("MKL_CBWR", "AUTO")
+    (tmp_path / "runs").mkdir()
+    assert main(["status", str(tmp_path / "runs")]) == 0

@@ -38,11 +38,28 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+COMPUTING = ("train", "fingerprint")
+"""The commands whose numbers depend on the numerics: they stop when the pinning cannot hold."""
+
+
+def _pin(command: str | None) -> None:
+    """Pin the numerics before any module that loads torch or numpy (``a2/numerics.py`` says
+    why), for every command; only ``COMPUTING`` ones stop where it cannot take effect (numpy
+    loaded first in this process, a CPU without AVX2): ``a2 status`` or ``a2 render`` called
+    from a notebook computes nothing that the numerics change. ``a2 verify`` passes the run's
+    own numerics to its retraining, which checks them itself."""
+    try:
+        numerics.pin()
+    except numerics.NumericsError:
+        if command in COMPUTING:
+            raise
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if not a.startswith("-")), None)
     try:
-        numerics.pin()  # before any module that loads torch or numpy (a2/numerics.py says why)
+        _pin(command)
         args = build_parser(command if command in SUBCOMMANDS else None).parse_args(argv)
         return int(importlib.import_module(args._module).run(args) or 0)
     except (UsageError, numerics.NumericsError) as err:  # raised outside a subcommand's own handling (e.g. A2_TASK_MODULES)
