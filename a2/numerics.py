@@ -139,6 +139,7 @@ def observed() -> dict[str, Any]:
     import numpy as np
     import torch
 
+    torch.ones(2, 2) @ torch.ones(2, 2)  # MKL reads MKL_CBWR at its first call: make it now
     out: dict[str, Any] = {"torch_capability": str(torch.backends.cpu.get_cpu_capability())}
     try:
         lib = ctypes.CDLL(os.path.join(os.path.dirname(torch.__file__), "lib", "libtorch_cpu.so"))

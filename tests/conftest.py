@@ -9,6 +9,10 @@ import os
 from a2 import numerics
 
 numerics.pin()  # as every a2 command does, before numpy and torch load (a2/numerics.py)
+# Load them now: torch fixes its kernel family and MKL its branch at their first use, which
+# would otherwise come inside whichever test runs first, under that test's changed environment
+# (tests/runs/test_provenance.py unsets the kernel variables), for the rest of the worker.
+numerics.observed()
 
 import a2.envs.toy  # noqa: F401  (registers the toy tasks)
 
