@@ -70,16 +70,26 @@ def mode(environ: dict[str, str] | None = None) -> str:
     return value
 
 
-def cpu_flags() -> set[str]:
-    """The CPU's feature flags as Linux lists them (empty where /proc/cpuinfo is missing)."""
+def cpu_info() -> dict[str, Any]:
+    """The CPU's model, vendor and feature flags as Linux lists them (/proc/cpuinfo's first
+    processor; "unknown" and no flags where it is missing): the one reader of that file."""
+    found = {"model name": "unknown", "vendor_id": "unknown", "flags": ""}
     try:
         with open("/proc/cpuinfo") as fh:
             for line in fh:
-                if line.startswith("flags"):
-                    return set(line.partition(":")[2].split())
+                key, _, value = line.partition(":")
+                if key.strip() in found and found[key.strip()] in ("unknown", ""):
+                    found[key.strip()] = value.strip()
+                if not line.strip():  # the first processor's block is enough
+                    break
     except OSError:
         pass
-    return set()
+    return {"model": found["model name"], "vendor": found["vendor_id"], "flags": set(found["flags"].split())}
+
+
+def cpu_flags() -> set[str]:
+    """The CPU's feature flags (empty where /proc/cpuinfo is missing)."""
+    return cpu_info()["flags"]
 
 
 def pin(environ: dict[str, str] | None = None) -> str:

@@ -20,7 +20,6 @@ be expected. The retraining's own epoch lines are passed on to stderr as progres
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import tempfile

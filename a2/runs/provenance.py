@@ -145,17 +145,8 @@ def cpu_description() -> dict[str, Any]:
 
     import torch
 
-    found = {"model name": "unknown", "vendor_id": "unknown"}
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                key, _, value = line.partition(":")
-                if key.strip() in found and found[key.strip()] == "unknown":
-                    found[key.strip()] = value.strip()
-    except OSError:
-        pass
-    return {"model": found["model name"], "vendor": found["vendor_id"],
-            "flags": " ".join(sorted(numerics.cpu_flags())),
+    cpu = numerics.cpu_info()
+    return {"model": cpu["model"], "vendor": cpu["vendor"], "flags": " ".join(sorted(cpu["flags"])),
             "torch_capability": str(torch.backends.cpu.get_cpu_capability()),
             "kernel_env": {k: os.environ[k] for k in KERNEL_ENV if os.environ.get(k)}}
 
