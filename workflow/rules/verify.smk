@@ -6,8 +6,11 @@
 # fails its job, and its log says where it first differs (add --keep-going to try them all).
 # Runs that are not finished are left out, so nothing here ever trains a run.
 
-VERIFIABLE = {r.dir(SCALE).removeprefix(f"results/{SCALE}/runs/"): r for r in RUNS
+from a2.runs.layout import run_relpath
+
+VERIFIABLE = {str(run_relpath(r.task, r.agent, r.eta, r.tau, r.seed)): r for r in RUNS
               if Path(r.progress(SCALE)).exists()}
+"""Every finished run of the grid, by its folder below results/<scale>/runs/."""
 
 
 def verify_runtime(run_rel):
@@ -32,7 +35,7 @@ rule verify_run:
     log:
         f"results/{SCALE}/logs/verify/{{run}}.log",
     params:
-        folder=lambda wc: f"results/{SCALE}/runs/{wc.run}",
+        folder=lambda wc: VERIFIABLE[wc.run].dir(SCALE),
         epochs=config["verify_epochs"],
     threads: config["train_threads"]
     resources:
