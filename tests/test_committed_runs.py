@@ -2,13 +2,19 @@
 every run trained under the pinned numerics says so in its run.json."""
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+from gymnasium.spaces import Box, Discrete
 
 from a2 import numerics
+from a2.agents import agent_class, make_agent
+from a2.config import agent_config
+from a2.runs.progress import read_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 VERIFIED_RUN = ROOT / "results/incoming/paper/runs/griddoorkey15-dqn/eta0.75-tau0.3/seed11"
@@ -39,3 +45,48 @@ def test_every_incoming_run_records_the_pinned_numerics_and_its_cpu(path):
     assert info["numerics"]["in_effect"]["mkl_cbwr_branch"] == 3
     assert info["cpu"]["model"] != "unknown" and info["cpu"]["flags"]
     assert not info["git_dirty"], "a committed result must come from committed code"
+
+
+def ae_is_neutral_at_zero(agent: str) -> bool:
+    """Whether the agent's AE rule at S = 0 gives its exploration without AE (Eqs. 2 and 3 do,
+    Eq. 1 against DQN's decaying epsilon does not), asked of the agent's own rule."""
+    space = Discrete(3) if agent_class(agent).discrete else Box(-1.0, 1.0, (2,), np.float32)
+    probe = make_agent(agent, 2, 2, space, agent_config(agent))
+    for steps in (0, 10_000, 1_000_000):
+        with_ae, without = probe.exploration(np.zeros(3), steps, 3), probe.exploration(None, steps, 3)
+        if with_ae.keys() != without.keys() or any(not np.array_equal(with_ae[k], without[k]) for k in with_ae):
+            return False
+    return True
+
+
+def ad_adae_pairs() -> list[tuple[Path, Path]]:
+    """Committed (AD, ADAE) folders of one task, agent, scale, eta and seed whose agent explores
+    alike at S = 0: until the first test moves ADAE's S, the two runs are one computation."""
+    pairs = []
+    for info_file in PINNED_RUNS:
+        ad = json.loads(info_file.read_text())
+        if ad["tau"] is not None or not ad["eta"] or not ae_is_neutral_at_zero(ad["agent"]):
+            continue
+        for other in info_file.parent.parent.parent.glob(f"*/seed{ad['seed']}/run.json"):
+            adae = json.loads(other.read_text())
+            if adae["tau"] is not None and adae["eta"] == ad["eta"] and adae["scale"] == ad["scale"]:
+                pairs.append((info_file.parent, other.parent))
+    return pairs
+
+
+def test_only_the_robot_agents_explore_alike_with_and_without_ae_at_zero():
+    assert [a for a in ("dqn", "ddpg", "sac") if ae_is_neutral_at_zero(a)] == ["ddpg", "sac"]
+
+
+AE_COLUMNS = re.compile(r"(ae_rate|eps|sigma|std_scale)_\d+")
+"""What ADAE's row reports after its S moved (S and the exploration it now selects)."""
+
+
+@pytest.mark.parametrize("ad,adae", ad_adae_pairs(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_committed_ad_and_adae_of_a_seed_agree_on_their_first_epoch(ad, adae):
+    """S = 0 throughout epoch 1, so every learning and test column of its row is equal; a
+    difference would mean the two runs were parted by something outside the method (code,
+    CPU kernels), which is what the pinned numerics rule out."""
+    first_ad, first_adae = read_rows(ad / "progress.csv")[0], read_rows(adae / "progress.csv")[0]
+    same = [k for k in first_ad if k != "wall_s" and not AE_COLUMNS.fullmatch(k)]
+    assert {k: first_ad[k] for k in same} == {k: first_adae[k] for k in same}
