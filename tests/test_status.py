@@ -52,6 +52,17 @@ def tree(tmp_path):
     return root
 
 
+def test_spent_core_hours_follow_the_batch_that_trained_each_epoch(tmp_path):
+    """A run begun in a batch of 3 and resumed alone is charged a third of its first epochs only."""
+    run = make_run(tmp_path / "r", epochs=10, batch=1, rows=4)
+    info = json.loads((run / "run.partial.json").read_text())
+    info["batch_history"] = [{"from_epoch": 0, "size": 3, "runs": []}, {"from_epoch": 2, "size": 1, "runs": []}]
+    (run / "run.partial.json").write_text(json.dumps(info))
+    got = inspect(run)
+    # 2 x 360 s / 3 + 2 x 360 s = 960 s; the rate so far (240 s per epoch) for the 6 epochs left
+    assert got.spent_h == pytest.approx(960 / 3600) and got.left_h == pytest.approx(6 * 240 / 3600)
+
+
 def test_every_state_is_told_apart(tree):
     seed3 = tree / "quick/runs/a/seed3"
     with open(seed3 / "train.lock", "w") as fh:

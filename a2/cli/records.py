@@ -13,7 +13,7 @@ from a2 import numerics
 from a2.runs import identity as run_identity
 from a2.runs.folder import RunFolder
 from a2.runs.progress import WALL_COLUMNS
-from a2.runs.provenance import code_history, cpu_description, cpu_history, versions
+from a2.runs.provenance import batch_history, code_history, cpu_description, cpu_history, versions
 
 
 def task_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -60,6 +60,7 @@ def run_info(args, f: RunFolder, trainer, loop_cfg, device: str, resumed: int, t
         "success_rule": trainer.success_rule,
         "device": device, "threads": int(args.threads),
         "batch": {"size": len(todo), "runs": [str(x.path) for x in todo]},
+        "batch_history": batch_history(f, resumed, [str(x.path) for x in todo]),
         "versions": versions(), "git_commit": here["git_commit"], "git_dirty": here["git_dirty"],
         "code_digest": here["code_digest"],
         "command": sys.argv, "host": platform.node(), "cpu": here_cpu, "numerics": numerics.describe(),

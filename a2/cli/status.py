@@ -14,7 +14,8 @@ first epoch) or, once finished, ``run.json``. Each gets one state:
 plus the epoch reached (of the run's ``epochs``), the last test success by the task's rule
 (``release_test_success`` on the robot tasks, ``test_success`` on the grid; the rule is named
 beside it, and a run without the release's column shows ours, named so), the core-hours
-spent (``wall_s`` x threads / batch size: a batch shares its process between its runs) and an
+spent (each epoch's ``wall_s`` x threads / the size of the batch that trained it: a batch
+shares its process between its runs) and an
 estimate of the core-hours left (the run's own rate per epoch x epochs left). Nothing is
 written and no lock is taken for longer than a probe; the command never needs torch.
 """
@@ -92,25 +93,26 @@ def checkpoint_problem(path: Path) -> str | None:
     return None
 
 
-def last_row(path: Path) -> tuple[int, dict[str, str] | None]:
-    """Number of rows and the last row of a progress CSV (0, None when absent or empty)."""
+def read_progress(path: Path) -> list[dict[str, str]]:
+    """The rows of a progress CSV ([] when absent, empty or unreadable)."""
     try:
         with path.open(newline="") as fh:
-            rows = list(csv.DictReader(fh))
+            return list(csv.DictReader(fh))
     except (OSError, csv.Error, UnicodeDecodeError):
-        return 0, None
-    return len(rows), (rows[-1] if rows else None)
+        return []
 
 
-def costs(info: dict[str, Any], done: int, row: dict[str, str] | None) -> tuple[float | None, float | None]:
-    """(core-hours spent, core-hours left) of one run; None where it cannot be told."""
+def costs(info: dict[str, Any], rows: list[dict[str, str]]) -> tuple[float | None, float | None]:
+    """(core-hours spent, core-hours left) of one run from its progress rows; None where it
+    cannot be told. Spent: each epoch's wall time x threads / the size of the batch that trained
+    it (``a2.runs.provenance.core_seconds``); left: the run's own rate per epoch x epochs left."""
+    from a2.runs.provenance import core_seconds
+
     try:
-        wall = float(row["wall_s"]) if row else 0.0
-        share = float(info.get("threads", 1)) / max(1, int(info["batch"]["size"]))
-    except (KeyError, TypeError, ValueError):
+        spent = core_seconds(info, [float(r["wall_s"]) for r in rows]) / 3600.0
+    except (KeyError, TypeError, ValueError, AttributeError):
         return None, None
-    spent = wall * share / 3600.0
-    epochs = info.get("epochs")
+    epochs, done = info.get("epochs"), len(rows)
     if not isinstance(epochs, int) or done == 0:
         return spent, (0.0 if isinstance(epochs, int) and done >= epochs else None)
     return spent, spent / done * max(0, epochs - done)
@@ -135,10 +137,10 @@ def inspect(folder: Path) -> RunStatus:
         return RunStatus(folder, "broken", note=problem)
     epochs = info.get("epochs") if isinstance(info.get("epochs"), int) else None
     if (folder / PROGRESS).exists():
-        done, row = last_row(folder / PROGRESS)
+        rows = read_progress(folder / PROGRESS)
         state, note = "finished", stale_note(info)
     else:
-        done, row = last_row(folder / PROGRESS_PARTIAL)
+        rows = read_progress(folder / PROGRESS_PARTIAL)
         holder = lock_holder(folder)
         ckpt = folder / CHECKPOINT
         problem = checkpoint_problem(ckpt) if holder is None and ckpt.exists() else None
@@ -151,7 +153,8 @@ def inspect(folder: Path) -> RunStatus:
         else:
             state = "interrupted"
             note = "rerun its command to resume" if ckpt.exists() else "no epoch saved; rerun its command"
-    spent, left = costs(info, done, row)
+    done, row = len(rows), (rows[-1] if rows else None)
+    spent, left = costs(info, rows)
     if state == "finished":
         left = 0.0
     success, rule = last_success(info, row)

@@ -2,12 +2,12 @@
 that ran and estimated for every scale from config/cost_table.csv (``estimates``), with the
 projected paper-scale total.
 
-Measured per run: the last ``wall_s`` of its progress.csv (the wall time of the batch it
-was trained in) x threads / the batch's size (run.json ``batch.size``), i.e. the run's
-share of the batch's core time; peak memory likewise from run.json where recorded. Divided
-by the run's epochs it is the measured core-seconds per run-epoch, printed beside the cost
-table's solo seconds per paper epoch: their ratio is what batching and the machine made of
-the table's estimate.
+Measured per run: each epoch's ``wall_s`` of its progress.csv (the wall time of the batch it
+was trained in) x threads / that batch's size (run.json ``batch_history``), i.e. the run's
+share of its batches' core time (``a2.runs.provenance.core_seconds``); peak memory likewise
+from run.json where recorded. Divided by the run's epochs it is the measured core-seconds per
+run-epoch, printed beside the cost table's solo seconds per paper epoch: their ratio is what
+batching and the machine made of the table's estimate.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from a2.experiments.estimates import CostTable, cost_row, read_cost_table
 from a2.experiments.grid import SCALES
 from a2.runs.key import RunKey
 from a2.runs.folder import read_info
+from a2.runs.provenance import core_seconds
 
 
 def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.DataFrame:
@@ -32,12 +33,11 @@ def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.Dat
         if p.empty or "wall_s" not in p:
             continue
         info = read_info(Path(path).parent)[0] or {}
-        size = int((info.get("batch") or {}).get("size", 1))
         rss = (info.get("finished") or {}).get("peak_rss_mb_per_run", float("nan"))
-        rows.append(dict(task=task, agent=agent, seconds=float(p["wall_s"].iloc[-1]) / size,
-                         epochs=len(p), max_rss_mb=float(rss)))
+        seconds = core_seconds({**info, "threads": threads}, [float(w) for w in p["wall_s"]])
+        rows.append(dict(task=task, agent=agent, seconds=seconds, epochs=len(p), max_rss_mb=float(rss)))
     df = pd.DataFrame(rows, columns=["task", "agent", "seconds", "epochs", "max_rss_mb"])
-    df["core_hours"] = df["seconds"] * threads / 3600.0
+    df["core_hours"] = df["seconds"] / 3600.0
     return df
 
 

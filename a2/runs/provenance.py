@@ -1,8 +1,11 @@
-"""Which code trained a run: commit, uncommitted changes, a digest of the code, versions.
+"""Which code, CPU and batch trained a run: commit, uncommitted changes, a digest of the code,
+versions, kernel path, and the batches its epochs were trained in.
 
-A run may be resumed across sessions and commits. Its numbers must not change between
+A run may be resumed across sessions, commits and batches. Its numbers must not change between
 them, but a reader must be able to see which code trained which epochs: ``code_history``
-keeps one entry per start whose code is new, and a resume under changed code warns.
+keeps one entry per start whose code is new, and a resume under changed code warns;
+``cpu_history`` does the same for the kernel path and ``batch_history`` for the batch, whose
+size is the run's share of its process's core time (``core_seconds``).
 """
 
 from __future__ import annotations
@@ -159,15 +162,7 @@ def cpu_history(f: "RunFolder", resumed: int, here: dict[str, Any]) -> list[dict
     from the same checkpoint but rounds differently from then on, so its later epochs are not
     the uninterrupted run's: that start is added and warned about. A description written before
     this field existed gives its last start's ``cpu`` (or nothing, before ``cpu`` was recorded)."""
-    history: list[dict[str, Any]] = []
-    if resumed and f.info_file.exists():
-        try:
-            old = read_description(f.info_file)
-            history = old.get("cpu_history") or ([{"from_epoch": int(old.get("resumed_from_epoch", 0)),
-                                                   **old["cpu"]}] if isinstance(old.get("cpu"), dict) else [])
-        except (OSError, ValueError, AttributeError, TypeError):
-            history = []
-    history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
+    history = earlier_entries(f, resumed, "cpu_history", "cpu")
     if not history:
         return [{"from_epoch": resumed, **here}]
     changed = kernel_path_changes(history[-1], here)
@@ -218,17 +213,52 @@ def code_history(f: "RunFolder", resumed: int, here: dict[str, Any]) -> list[dic
     not change between them, but a reader should be able to see that they did. The entries
     of the folder's earlier description are kept (a description written before this field
     existed gives its one start), and this start (``here``) is added when its code is new."""
-    history: list[dict[str, Any]] = []
-    if resumed and f.info_file.exists():
-        try:
-            old = read_description(f.info_file)
-            history = old.get("code_history") or [
-                {"from_epoch": int(old.get("resumed_from_epoch", 0)), "git_commit": old.get("git_commit")}]
-        except (OSError, ValueError, AttributeError, TypeError):
-            history = []
-    history = [h for h in history if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
+    history = earlier_entries(f, resumed, "code_history", "git_commit")
     if not history or any(history[-1].get(k) != v for k, v in here.items()):
         if history:
             warn_if_code_changed(f, history[-1], resumed, here.get("code_digest"))
         history.append({"from_epoch": resumed, **here})
     return history
+
+
+def earlier_entries(f: "RunFolder", resumed: int, field: str, last_start: str) -> list[dict[str, Any]]:
+    """The entries of ``field`` (a ``*_history`` list) in the folder's earlier description that
+    began before epoch ``resumed``. A description written before ``field`` existed gives one
+    entry from its last start's ``last_start`` value (a dict is spread into the entry, anything
+    else kept under that name); a new run, or a description that cannot be read, gives none."""
+    if not resumed or not f.info_file.exists():
+        return []
+    try:
+        old = read_description(f.info_file)
+        history = old.get(field)
+        if not history and last_start in old:
+            value = old[last_start]
+            start = int(old.get("resumed_from_epoch", 0))
+            history = [{"from_epoch": start, **value} if isinstance(value, dict)
+                       else {"from_epoch": start, last_start: value}]
+        return [h for h in history or [] if isinstance(h, dict) and int(h.get("from_epoch", 0)) < resumed]
+    except (OSError, ValueError, AttributeError, TypeError):
+        return []
+
+
+def batch_history(f: "RunFolder", resumed: int, batch: list[str]) -> list[dict[str, Any]]:
+    """Which batches trained which epochs: ``[{"from_epoch": e, "size": n, "runs": [...]}, ...]``,
+    one entry per start (a run may begin in a batch of three and be resumed alone). The run's
+    share of its process's core time in an epoch is ``threads / size`` of the entry that trained
+    it (``core_seconds``); a description written before this field gives its last start's batch."""
+    return [*earlier_entries(f, resumed, "batch_history", "batch"),
+            {"from_epoch": resumed, "size": len(batch), "runs": list(batch)}]
+
+
+def core_seconds(info: dict[str, Any], walls: list[float]) -> float:
+    """Core seconds spent on one run: each epoch's wall time (``walls``: progress.csv's cumulative
+    ``wall_s``, one per epoch) x threads / the size of the batch that trained that epoch, from
+    ``batch_history`` (else the one recorded ``batch``, for every epoch)."""
+    threads = float(info.get("threads", 1))
+    history = info.get("batch_history") or [{"from_epoch": 0, **(info.get("batch") or {})}]
+    total, before = 0.0, 0.0
+    for epoch, wall in enumerate(walls, start=1):
+        trained_by = [h for h in history if int(h.get("from_epoch", 0)) < epoch] or history[:1]
+        total += (wall - before) * threads / max(1, int(trained_by[-1].get("size", 1)))
+        before = wall
+    return total

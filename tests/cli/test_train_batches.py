@@ -86,6 +86,10 @@ def test_batch_resume_after_sigkill_brings_runs_level_first(tmp_path):
         finished = json.loads((c / sub / "run.json").read_text())["finished"]
         assert finished["wall_s"] == pytest.approx(last_wall, abs=1e-3)  # each run's own time
         assert not (c / sub / "checkpoint.pt").exists()
+    # which batch trained which epochs: the run behind trained alone to epoch 3, then with the others
+    sizes = {sub: [(h["from_epoch"], h["size"]) for h in json.loads((c / sub / "run.json").read_text())["batch_history"]]
+             for sub, _ in SOLO}
+    assert sizes == {SOLO[0][0]: [(0, 1), (3, 3)], SOLO[1][0]: [(0, 3), (3, 3)], SOLO[2][0]: [(0, 3), (3, 3)]}
 
 
 def test_a_stop_signal_while_finishing_leaves_a_finished_run(tmp_path, monkeypatch):

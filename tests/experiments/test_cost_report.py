@@ -20,6 +20,11 @@ def test_cost_table(tree, spec):
     info.write_text(json.dumps({"batch": {"size": 3}, "finished": {"peak_rss_mb_per_run": 250.0}}))
     one = cost.measured(done[:1], threads=1)
     assert one.seconds.iloc[0] == pytest.approx(2.0) and one.max_rss_mb.iloc[0] == 250.0
+    # begun in a batch of 3 and resumed alone after epoch 2: 2 x 1.5 / 3 + 2 x 1.5
+    info.write_text(json.dumps({"batch": {"size": 1}, "batch_history": [{"from_epoch": 0, "size": 3},
+                                                                        {"from_epoch": 2, "size": 1}]}))
+    assert cost.measured(done[:1], threads=1).seconds.iloc[0] == pytest.approx(4.0)
+    info.write_text(json.dumps({"batch": {"size": 3}, "finished": {"peak_rss_mb_per_run": 250.0}}))
     table = {(t, a, "paper"): {"seconds_per_run": 3600.0, "seconds_per_epoch": 120.0}
              for t, a in {(r.task, r.agent) for r in runs}}
     df, totals = cost.cost_tables(runs, "smoke", measured, table, 1)

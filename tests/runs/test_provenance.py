@@ -1,10 +1,13 @@
-"""Which CPU kernels trained a run (a2.runs.provenance.cpu_history): recorded per start, and a
-resume on another kernel path warned about, since its later epochs round differently."""
+"""Which CPU kernels and which batches trained a run (a2.runs.provenance): recorded per start, a
+resume on another kernel path warned about (its later epochs round differently), and each epoch's
+core time charged to the batch that trained it."""
 
 from __future__ import annotations
 
 import json
 from types import SimpleNamespace
+
+import pytest
 
 from a2.runs import provenance
 
@@ -69,3 +72,29 @@ def test_kernel_path_changes_names_each_field_that_differs():
     assert provenance.kernel_path_changes(AVX2, AVX512) == [
         "torch_capability: 'AVX2' -> 'AVX512'",
         "kernel_env: {'ATEN_CPU_CAPABILITY': 'avx2', 'MKL_ENABLE_INSTRUCTIONS': 'AVX2'} -> {}"]
+
+
+def test_each_start_adds_its_batch_to_the_history(tmp_path):
+    """Seed 33 of Fig. 4a began in a batch of three and was resumed in a batch of two: both are kept."""
+    assert provenance.batch_history(folder_with(tmp_path, None), 0, ["a", "b", "c"]) == [
+        {"from_epoch": 0, "size": 3, "runs": ["a", "b", "c"]}]
+    f = folder_with(tmp_path, {"batch_history": [{"from_epoch": 0, "size": 3, "runs": ["a", "b", "c"]},
+                                                 {"from_epoch": 7, "size": 1, "runs": ["a"]}]})
+    # resumed at epoch 5 (its checkpoint), the entry from epoch 7 on is no longer what trained it
+    assert provenance.batch_history(f, 5, ["a", "b"]) == [
+        {"from_epoch": 0, "size": 3, "runs": ["a", "b", "c"]}, {"from_epoch": 5, "size": 2, "runs": ["a", "b"]}]
+
+
+def test_a_description_before_batch_history_gives_its_last_batch(tmp_path):
+    f = folder_with(tmp_path, {"resumed_from_epoch": 5, "batch": {"size": 2, "runs": ["a", "b"]}})
+    assert provenance.batch_history(f, 9, ["a"]) == [
+        {"from_epoch": 5, "size": 2, "runs": ["a", "b"]}, {"from_epoch": 9, "size": 1, "runs": ["a"]}]
+
+
+def test_core_seconds_charges_each_epoch_to_the_batch_that_trained_it():
+    walls = [300.0, 600.0, 700.0, 800.0]  # cumulative: 300 s per epoch in the batch, 100 s alone
+    history = {"threads": 1, "batch_history": [{"from_epoch": 0, "size": 3}, {"from_epoch": 2, "size": 1}]}
+    assert provenance.core_seconds(history, walls) == pytest.approx(100 + 100 + 100 + 100)
+    # before batch_history: the one batch recorded stands for every epoch
+    assert provenance.core_seconds({"threads": 2, "batch": {"size": 4}}, walls) == pytest.approx(400.0)
+    assert provenance.core_seconds({}, walls) == pytest.approx(800.0)
