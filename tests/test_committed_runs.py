@@ -82,6 +82,11 @@ AE_COLUMNS = re.compile(r"(ae_rate|eps|sigma|std_scale)_\d+")
 """What ADAE's row reports after its S moved (S and the exploration it now selects)."""
 
 
+def test_the_committed_robot_runs_hold_an_ad_adae_pair_to_compare():
+    """The next test is not vacuous: ChestPush DDPG seed 11 has both (more seeds add pairs)."""
+    assert any("chestpush-ddpg" in str(ad) for ad, _ in ad_adae_pairs())
+
+
 @pytest.mark.parametrize("ad,adae", ad_adae_pairs(), ids=lambda p: str(p.relative_to(ROOT)))
 def test_committed_ad_and_adae_of_a_seed_agree_on_their_first_epoch(ad, adae):
     """S = 0 throughout epoch 1, so every learning and test column of its row is equal; a
