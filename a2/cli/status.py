@@ -15,9 +15,9 @@ plus the epoch reached (of the run's ``epochs``), the last test success by the t
 (``release_test_success`` on the robot tasks, ``test_success`` on the grid; the rule is named
 beside it, and a run without the release's column shows ours, named so), the core-hours
 spent (each epoch's ``wall_s`` x threads / the size of the batch that trained it: a batch
-shares its process between its runs) and an
-estimate of the core-hours left (the run's own rate per epoch x epochs left). Nothing is
-written and no lock is taken for longer than a probe; the command never needs torch.
+shares its process between its runs) and an estimate of the core-hours left (the run's own
+rate per epoch x epochs left). Nothing is written and no lock is taken for longer than a
+probe; the command never needs torch.
 """
 
 from __future__ import annotations

@@ -4,10 +4,10 @@ projected paper-scale total.
 
 Measured per run: each epoch's ``wall_s`` of its progress.csv (the wall time of the batch it
 was trained in) x threads / that batch's size (run.json ``batch_history``), i.e. the run's
-share of its batches' core time (``a2.runs.provenance.core_seconds``); peak memory likewise
-from run.json where recorded. Divided by the run's epochs it is the measured core-seconds per
-run-epoch, printed beside the cost table's solo seconds per paper epoch: their ratio is what
-batching and the machine made of the table's estimate.
+share of its batches' core time (``a2.runs.provenance.core_seconds``, at the threads the run
+recorded); peak memory likewise from run.json where recorded. Divided by the run's epochs it
+is the measured core-seconds per run-epoch, printed beside the cost table's solo seconds per
+paper epoch: their ratio is what batching and the machine made of the table's estimate.
 """
 
 from __future__ import annotations
@@ -26,7 +26,10 @@ from a2.runs.provenance import core_seconds
 
 
 def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.DataFrame:
-    """(task, agent, progress.csv path) of finished runs -> per-run core seconds and memory."""
+    """(task, agent, progress.csv path) of finished runs -> per-run core seconds and memory.
+
+    A run is charged the torch threads its run.json records (what it really occupied);
+    ``threads``, the workflow's setting, only stands in for a run that recorded none."""
     rows = []
     for task, agent, path in progress_files:
         p = pd.read_csv(path)
@@ -34,7 +37,7 @@ def measured(progress_files: list[tuple[str, str, str]], threads: int) -> pd.Dat
             continue
         info = read_info(Path(path).parent)[0] or {}
         rss = (info.get("finished") or {}).get("peak_rss_mb_per_run", float("nan"))
-        seconds = core_seconds({**info, "threads": threads}, [float(w) for w in p["wall_s"]])
+        seconds = core_seconds({"threads": threads, **info}, [float(w) for w in p["wall_s"]])
         rows.append(dict(task=task, agent=agent, seconds=seconds, epochs=len(p), max_rss_mb=float(rss)))
     df = pd.DataFrame(rows, columns=["task", "agent", "seconds", "epochs", "max_rss_mb"])
     df["core_hours"] = df["seconds"] / 3600.0

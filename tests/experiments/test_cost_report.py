@@ -24,6 +24,11 @@ def test_cost_table(tree, spec):
     info.write_text(json.dumps({"batch": {"size": 1}, "batch_history": [{"from_epoch": 0, "size": 3},
                                                                         {"from_epoch": 2, "size": 1}]}))
     assert cost.measured(done[:1], threads=1).seconds.iloc[0] == pytest.approx(4.0)
+    # a run records the threads it trained with: that, not the workflow's setting, is charged
+    info.write_text(json.dumps({"batch": {"size": 1}, "threads": 2}))
+    assert cost.measured(done[:1], threads=1).seconds.iloc[0] == pytest.approx(12.0)
+    info.write_text(json.dumps({"batch": {"size": 1}}))
+    assert cost.measured(done[:1], threads=4).seconds.iloc[0] == pytest.approx(24.0)  # none recorded
     info.write_text(json.dumps({"batch": {"size": 3}, "finished": {"peak_rss_mb_per_run": 250.0}}))
     table = {(t, a, "paper"): {"seconds_per_run": 3600.0, "seconds_per_epoch": 120.0}
              for t, a in {(r.task, r.agent) for r in runs}}
