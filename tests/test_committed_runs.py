@@ -21,7 +21,17 @@ VERIFIED_RUN = ROOT / "results/incoming/paper/runs/griddoorkey15-dqn/eta0.75-tau
 """The run CI re-trains: GridDoorKey15 ADAE, seed 11, at paper scale (about 1-2 minutes for
 its first epoch). A change to what the code computes makes its first row differ."""
 
-PINNED_RUNS = sorted((ROOT / "results" / "incoming").glob("*/runs/*/*/seed*/run.json"))
+INCOMING_RUNS = sorted((ROOT / "results" / "incoming").glob("*/runs/*/*/seed*/run.json"))
+PANEL_RUNS = sorted((ROOT / "results").glob("*/runs/*/*/seed*/run.json"))
+"""The runs the figures draw, ``results/<scale>/runs/<task>-<agent>/...`` (superseded and
+incoming ones live one level deeper)."""
+
+
+def _pinned(info_file: Path) -> bool:
+    return "numerics" in json.loads(info_file.read_text())
+
+
+PINNED_RUNS = INCOMING_RUNS + [f for f in PANEL_RUNS if _pinned(f)]
 
 
 @pytest.mark.slow
@@ -39,12 +49,22 @@ def test_the_verified_run_is_a_finished_pinned_paper_run():
 
 
 @pytest.mark.parametrize("path", PINNED_RUNS, ids=lambda p: str(p.parent.relative_to(ROOT)))
-def test_every_incoming_run_records_the_pinned_numerics_and_its_cpu(path):
+def test_every_incoming_or_pinned_run_records_the_pinned_numerics_and_its_cpu(path):
     info = json.loads(path.read_text())
     assert info["numerics"]["settings"] == {numerics.MODE_VAR: "pinned", **numerics.PINNED}
     assert info["numerics"]["in_effect"]["mkl_cbwr_branch"] == 3
     assert info["cpu"]["model"] != "unknown" and info["cpu"]["flags"]
     assert not info["git_dirty"], "a committed result must come from committed code"
+
+
+def test_each_drawn_task_and_agent_holds_runs_of_one_kind_only():
+    """A figure never mixes runs from before the pinning with runs under it: a task x agent's
+    retrained runs wait in results/incoming/ until every run it draws has been retrained
+    (results/incoming/README.md); the two kinds are told apart by run.json's ``numerics``."""
+    kinds: dict[Path, set[bool]] = {}
+    for info_file in PANEL_RUNS:
+        kinds.setdefault(info_file.parents[2], set()).add(_pinned(info_file))
+    assert kinds and {str(k.relative_to(ROOT)): v for k, v in kinds.items() if len(v) > 1} == {}
 
 
 def ae_is_neutral_at_zero(agent: str) -> bool:
