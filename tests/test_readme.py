@@ -60,3 +60,14 @@ def test_fast_subset_and_full_suite_are_shown_and_the_marker_exists():
 def test_readme_quotes_no_test_count():
     """A count goes out of date with the next test; the suite says it itself."""
     assert not re.search(r"\b\d[\d,]* tests\b", README)
+
+
+def test_every_run_the_readme_tells_to_verify_is_a_committed_pinned_run():
+    """`a2 verify` re-derives only a run trained under the pinned numerics (run.json records
+    ``numerics``); pointing a reader at an older run would show them a failure."""
+    paths = re.findall(r"^a2 verify (results/\S+)", README, re.M)
+    assert paths, "the README shows no a2 verify of a committed run"
+    for path in paths:
+        info = REPO / path / "run.json"
+        assert info.is_file() and (REPO / path / "progress.csv").is_file(), f"{path} is not a committed finished run"
+        assert '"numerics"' in info.read_text(), f"{path} predates the pinned numerics: a2 verify cannot re-derive it"
