@@ -3,6 +3,7 @@ file, the test markers and the workflow it drives."""
 
 from __future__ import annotations
 
+import json
 import re
 import tomllib
 from pathlib import Path
@@ -70,4 +71,5 @@ def test_every_run_the_readme_tells_to_verify_is_a_committed_pinned_run():
     for path in paths:
         info = REPO / path / "run.json"
         assert info.is_file() and (REPO / path / "progress.csv").is_file(), f"{path} is not a committed finished run"
-        assert '"numerics"' in info.read_text(), f"{path} predates the pinned numerics: a2 verify cannot re-derive it"
+        # the rule a2 verify reads (a2/cli/verify.py): a run records its numerics at top level
+        assert "numerics" in json.loads(info.read_text()), f"{path} predates the pinned numerics: a2 verify cannot re-derive it"
