@@ -17,7 +17,7 @@ from a2.config import agent_config
 from a2.runs.progress import read_rows
 
 ROOT = Path(__file__).resolve().parents[1]
-VERIFIED_RUN = ROOT / "results/incoming/paper/runs/griddoorkey15-dqn/eta0.75-tau0.3/seed11"
+VERIFIED_RUN = ROOT / "results/paper/runs/griddoorkey15-dqn/eta0.75-tau0.3/seed11"
 """The run CI re-trains: GridDoorKey15 ADAE, seed 11, at paper scale (about 1-2 minutes for
 its first epoch). A change to what the code computes makes its first row differ."""
 
@@ -65,6 +65,18 @@ def test_each_drawn_task_and_agent_holds_runs_of_one_kind_only():
     for info_file in PANEL_RUNS:
         kinds.setdefault(info_file.parents[2], set()).add(_pinned(info_file))
     assert kinds and {str(k.relative_to(ROOT)): v for k, v in kinds.items() if len(v) > 1} == {}
+
+
+SUPERSEDED_UNPINNED = sorted((ROOT / "results/superseded/paper-unpinned/runs").glob("*/*/seed*/run.json"))
+
+
+def test_the_superseded_grid_runs_are_the_unpinned_ones_their_panels_replaced():
+    """results/superseded/paper-unpinned/ holds a retrained panel's old runs: every one from
+    before the pinning, and each task x agent there is drawn now from pinned runs only."""
+    assert SUPERSEDED_UNPINNED and not any(_pinned(f) for f in SUPERSEDED_UNPINNED)
+    for old in SUPERSEDED_UNPINNED:
+        new = ROOT / "results/paper/runs" / old.relative_to(old.parents[3])
+        assert new.is_file() and _pinned(new), f"{old.parent} was superseded, but {new} is not a pinned run"
 
 
 def ae_is_neutral_at_zero(agent: str) -> bool:
