@@ -135,6 +135,22 @@ def environment_for(recorded: dict[str, Any], environ: dict[str, str] | None = N
     return env
 
 
+def recorded(info: dict[str, Any]) -> dict[str, Any]:
+    """The numerics a run.json ``info`` records; for a run made before they were recorded, the
+    native paths with the kernel variables its ``cpu`` entry lists (the best guess there is)."""
+    if isinstance(info.get("numerics"), dict):
+        return info["numerics"]
+    cpu = info.get("cpu") if isinstance(info.get("cpu"), dict) else {}
+    return {"settings": {MODE_VAR: "native", **(cpu.get("kernel_env") or {})}}
+
+
+def run_is_pinned(info: dict[str, Any]) -> bool:
+    """Whether the run of run.json ``info`` was trained under the pinned numerics, which is what
+    lets ``a2 verify`` re-derive it on any CPU with AVX2 and FMA: a native-mode run, or one from
+    before the numerics were recorded, reproduces only on a machine like the one that made it."""
+    return isinstance(info.get("numerics"), dict) and recorded(info).get("settings", {}).get(MODE_VAR) == "pinned"
+
+
 def describe() -> dict[str, Any]:
     """What run.json records: the settings, and what torch, MKL, OpenBLAS and numpy report back
     (each ``"unknown"`` where it cannot be read). Loads torch and numpy."""

@@ -28,7 +28,7 @@ incoming ones live one level deeper)."""
 
 
 def _pinned(info_file: Path) -> bool:
-    return "numerics" in json.loads(info_file.read_text())
+    return numerics.run_is_pinned(json.loads(info_file.read_text()))
 
 
 PINNED_RUNS = INCOMING_RUNS + [f for f in PANEL_RUNS if _pinned(f)]
@@ -60,7 +60,7 @@ def test_every_incoming_or_pinned_run_records_the_pinned_numerics_and_its_cpu(pa
 def test_each_drawn_task_and_agent_holds_runs_of_one_kind_only():
     """A figure never mixes runs from before the pinning with runs under it: a task x agent's
     retrained runs wait in results/incoming/ until every run it draws has been retrained
-    (results/incoming/README.md); the two kinds are told apart by run.json's ``numerics``."""
+    (results/incoming/README.md); the two kinds are told apart by ``a2.numerics.run_is_pinned``."""
     kinds: dict[Path, set[bool]] = {}
     for info_file in PANEL_RUNS:
         kinds.setdefault(info_file.parents[2], set()).add(_pinned(info_file))

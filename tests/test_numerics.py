@@ -57,6 +57,21 @@ def test_environment_for_a_native_record_drops_the_pinned_variables():
     assert env == {"PATH": "/bin", numerics.MODE_VAR: "native", "ATEN_CPU_CAPABILITY": "avx2"}
 
 
+def test_a_run_without_recorded_numerics_is_read_as_native_with_its_cpu_kernel_variables():
+    old_run = {"cpu": {"model": "x", "kernel_env": {"ATEN_CPU_CAPABILITY": "avx2"}}}
+    assert numerics.recorded(old_run) == {"settings": {numerics.MODE_VAR: "native", "ATEN_CPU_CAPABILITY": "avx2"}}
+    assert numerics.recorded({"cpu": "unknown"}) == {"settings": {numerics.MODE_VAR: "native"}}
+
+
+def test_only_a_run_recorded_under_the_pinned_mode_counts_as_pinned():
+    pinned = {"numerics": {"settings": {numerics.MODE_VAR: "pinned", **numerics.PINNED}}}
+    native = {"numerics": {"settings": {numerics.MODE_VAR: "native"}}}
+    assert numerics.run_is_pinned(pinned)
+    assert not numerics.run_is_pinned(native)
+    assert not numerics.run_is_pinned({"cpu": {"kernel_env": {numerics.MODE_VAR: "pinned"}}})
+    assert not numerics.run_is_pinned({})
+
+
 def test_pinned_paths_are_in_effect_in_this_process():
     seen = numerics.observed()  # the conftest pinned before torch and numpy loaded
     assert seen["torch_capability"] == "AVX2"

@@ -8,6 +8,8 @@ import re
 import tomllib
 from pathlib import Path
 
+from a2 import numerics
+
 REPO = Path(__file__).resolve().parents[1]
 README = (REPO / "README.md").read_text()
 
@@ -64,12 +66,12 @@ def test_readme_quotes_no_test_count():
 
 
 def test_every_run_the_readme_tells_to_verify_is_a_committed_pinned_run():
-    """`a2 verify` re-derives only a run trained under the pinned numerics (run.json records
-    ``numerics``); pointing a reader at an older run would show them a failure."""
+    """`a2 verify` re-derives on any CPU only a run trained under the pinned numerics
+    (``a2.numerics.run_is_pinned``); pointing a reader at an older run would show them a failure."""
     paths = re.findall(r"^a2 verify (results/\S+)", README, re.M)
     assert paths, "the README shows no a2 verify of a committed run"
     for path in paths:
         info = REPO / path / "run.json"
         assert info.is_file() and (REPO / path / "progress.csv").is_file(), f"{path} is not a committed finished run"
-        # the rule a2 verify reads (a2/cli/verify.py): a run records its numerics at top level
-        assert "numerics" in json.loads(info.read_text()), f"{path} predates the pinned numerics: a2 verify cannot re-derive it"
+        assert numerics.run_is_pinned(json.loads(info.read_text())), \
+            f"{path} was not trained under the pinned numerics: a2 verify cannot re-derive it on another CPU"

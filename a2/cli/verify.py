@@ -72,15 +72,6 @@ def train_argv(info: dict[str, Any], out: Path, epochs: int) -> list[str]:
     return argv + (["--substeps", str(int(substeps))] if substeps is not None else [])
 
 
-def recorded_numerics(info: dict[str, Any]) -> dict[str, Any]:
-    """The run's numerics; for a run made before they were recorded, the native paths with the
-    kernel variables its ``cpu`` entry lists."""
-    if isinstance(info.get("numerics"), dict):
-        return info["numerics"]
-    kernel = ((info.get("cpu") or {}).get("kernel_env") or {}) if isinstance(info.get("cpu"), dict) else {}
-    return {"settings": {numerics.MODE_VAR: "native", **kernel}}
-
-
 def warnings_for(info: dict[str, Any], wanted: dict[str, Any]) -> list[str]:
     """Why a difference may be expected: what of the run's record is not today's."""
     from a2.runs.provenance import code_state, cpu_description
@@ -109,7 +100,7 @@ def warnings_for(info: dict[str, Any], wanted: dict[str, Any]) -> list[str]:
 def retrain(info: dict[str, Any], out: Path, epochs: int) -> Path:
     """Run the retraining, passing its epoch lines on as progress; the retrained run's folder."""
     argv = train_argv(info, out, epochs)
-    env = numerics.environment_for(recorded_numerics(info))
+    env = numerics.environment_for(numerics.recorded(info))
     log = out / "verify-train.log"
     out.mkdir(parents=True, exist_ok=True)
     with open(log, "w") as fh, subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -131,7 +122,7 @@ def run(args: argparse.Namespace) -> int:
         info, rows = read_run(folder, args.epochs)
         if args.keep and Path(args.keep).exists() and any(Path(args.keep).iterdir()):
             raise UsageError(f"--keep {args.keep} is not empty; give a new or empty folder")
-        for w in warnings_for(info, recorded_numerics(info)):
+        for w in warnings_for(info, numerics.recorded(info)):
             print(f"a2 verify: warning: {w}", file=sys.stderr, flush=True)
         print(f"a2 verify: re-training epoch{'s 1-' if args.epochs > 1 else ' '}{args.epochs} of {folder}",
               file=sys.stderr, flush=True)

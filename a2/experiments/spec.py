@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 from a2.runs.key import RunKey
 from a2.experiments.spec_checks import check, read_yaml, task_kind
@@ -94,6 +94,12 @@ class FigureSpec:
     def tasks_of(self, figure: str) -> list[str]:
         """The tasks a figure's panels train (whose ceilings it draws)."""
         return sorted({p.task for p in self.panels_of(figure)})
+
+    def aggregate_tasks(self, panel_has_runs: Callable[[str], bool]) -> list[str]:
+        """The tasks whose solver success the aggregate view normalises by: those of the Fig. 4
+        (``general`` study) panels for which ``panel_has_runs(panel_id)``, so that a partial
+        view never asks for the ceiling of a task it cannot draw."""
+        return sorted({p.task for p in self.panels if p.study == "general" and panel_has_runs(p.id)})
 
     def panel_runs(self, panel: Panel, seeds: Iterable[int]) -> list[RunKey]:
         """Every run a panel draws: its variants x ``seeds``, in declaration order."""

@@ -21,6 +21,13 @@ def test_grid_is_derived_from_the_declaration(spec):
     assert all(r in both for p in spec.panels for r in spec.panel_runs(p, seeds))
 
 
+def test_the_aggregate_view_normalises_by_the_tasks_of_fig4_panels_with_runs_only(spec):
+    # fig3a trains GridDoorKey25 too, but the aggregate view pools Fig. 4 panels only
+    assert spec.aggregate_tasks({"fig3a", "fig4a"}.__contains__) == ["griddoorkey15"]
+    assert spec.aggregate_tasks({"fig4b", "fig4a", "fig4d"}.__contains__) == ["chestpush", "griddoorkey15", "griddoorkey25"]
+    assert spec.aggregate_tasks(lambda panel_id: False) == []
+
+
 def test_variant_colours_are_one_per_variant(spec):
     colours = [v.color for v in spec.variants.values()]
     assert len(set(colours)) == len(colours)

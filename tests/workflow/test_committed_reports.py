@@ -41,8 +41,8 @@ def rebuilt(request, tmp_path_factory):
         concat_panels(panels).to_csv(tables[-1], index=False)
     per_seed, summary = statistics(tables, CONFIG["final_epochs"], float(CONFIG["min_effect"]))
     per_seed.to_csv(out / "per_seed.csv", index=False)
-    ceilings = sorted(str(p) for p in (REPO / f"results/{scale}/ceiling").glob("*.json")
-                      if p.stem in set(per_seed.task))
+    drawn = set(per_seed.panel)  # as rule aggregate_view picks its solver files, from the panels with runs
+    ceilings = [str(REPO / f"results/{scale}/ceiling/{task}.json") for task in spec.aggregate_tasks(drawn.__contains__)]
     aggregate = aggregate_view(SPEC_PATH, CLAIMS_PATH, out / "per_seed.csv", CONFIG["bootstrap_samples"],
                                CONFIG["bootstrap_seed"], scale, [out / "aggregate.png"], ceilings)
     aggregate.to_csv(out / "aggregate.csv", index=False, float_format="%.6g")

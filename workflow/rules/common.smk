@@ -156,11 +156,9 @@ def ceiling_files(scale, tasks):
 
 
 def aggregate_ceilings(scale):
-    """The solver files by which the aggregate view normalises: those of the Fig. 4 tasks whose
-    panels have runs to pool (with allow_partial, runs already there), so that a partial view
-    never solves a task it cannot draw."""
-    panels = [p for p in SPEC.panels if p.study == "general"]
-    return ceiling_files(scale, [p.task for p in panels if run_inputs(scale, panel_runs(p.id))])
+    """The solver files by which the aggregate view normalises (``FigureSpec.aggregate_tasks``),
+    a panel having runs where they are planned or, with allow_partial, already there."""
+    return ceiling_files(scale, SPEC.aggregate_tasks(lambda panel_id: bool(run_inputs(scale, panel_runs(panel_id)))))
 
 
 def figure_outputs(scale, ids, exts=("pdf", "png")):
