@@ -115,15 +115,37 @@ AE_COLUMNS = re.compile(r"(ae_rate|eps|sigma|std_scale)_\d+")
 
 
 def test_the_committed_robot_runs_hold_an_ad_adae_pair_to_compare():
-    """The next test is not vacuous: ChestPush DDPG seed 11 has both (more seeds add pairs)."""
-    assert any("chestpush-ddpg" in str(ad) for ad, _ in ad_adae_pairs())
+    """The last test is not vacuous: ChestPush DDPG has pairs, one of them (seed 33) with
+    more than one epoch explored as AD."""
+    pairs = [(ad, adae) for ad, adae in ad_adae_pairs() if "chestpush-ddpg" in str(ad)]
+    assert pairs and any(epochs_explored_as_ad(read_rows(adae / "progress.csv")) > 1 for _, adae in pairs)
+
+
+def epochs_explored_as_ad(adae_rows: list[dict]) -> int:
+    """How many leading epochs of an ADAE run explored exactly as its AD run did: epoch 1
+    (S starts at 0), and each next epoch while every S_i the last one ended with
+    (``ae_rate_i``, Eq. 4) is still 0."""
+    n = 1
+    for row in adae_rows[:-1]:
+        if any(float(v) != 0 for k, v in row.items() if k.startswith("ae_rate_")):
+            break
+        n += 1
+    return n
+
+
+def test_an_adae_run_explores_as_ad_until_one_of_its_rates_leaves_zero():
+    rows = [{"ae_rate_0": "0.0", "ae_rate_1": "0.0"}, {"ae_rate_0": "0.0", "ae_rate_1": "0.2"}, {"ae_rate_0": "0.1"}]
+    assert epochs_explored_as_ad(rows) == 2
+    assert epochs_explored_as_ad(rows[:1]) == 1 and epochs_explored_as_ad([{"ae_rate_0": "0.3"}] + rows) == 1
 
 
 @pytest.mark.parametrize("ad,adae", ad_adae_pairs(), ids=lambda p: str(p.relative_to(ROOT)))
-def test_committed_ad_and_adae_of_a_seed_agree_on_their_first_epoch(ad, adae):
-    """S = 0 throughout epoch 1, so every learning and test column of its row is equal; a
+def test_committed_ad_and_adae_of_a_seed_agree_while_adae_explores_as_ad(ad, adae):
+    """S = 0 throughout epoch 1, and in every later epoch that began with S still 0, so every
+    learning and test column of those rows is equal (ChestPush DDPG seed 33: all three); a
     difference would mean the two runs were parted by something outside the method (code,
     CPU kernels), which is what the pinned numerics rule out."""
-    first_ad, first_adae = read_rows(ad / "progress.csv")[0], read_rows(adae / "progress.csv")[0]
-    same = [k for k in first_ad if k != "wall_s" and not AE_COLUMNS.fullmatch(k)]
-    assert {k: first_ad[k] for k in same} == {k: first_adae[k] for k in same}
+    rows_ad, rows_adae = read_rows(ad / "progress.csv"), read_rows(adae / "progress.csv")
+    n = epochs_explored_as_ad(rows_adae)
+    same = [k for k in rows_ad[0] if k != "wall_s" and not AE_COLUMNS.fullmatch(k)]
+    assert [{k: r[k] for k in same} for r in rows_ad[:n]] == [{k: r[k] for k in same} for r in rows_adae[:n]]
