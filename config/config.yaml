@@ -31,8 +31,9 @@ allow_partial: false
 # yet are grouped, so adding a seed later trains just the new runs.
 batch: variant
 # Split a larger batch into near-equal parts of at most this many runs (0 = no limit).
-# On 2 cores, fig4a (15 runs) trains fastest as `--config batch=panel batch_max_runs=8`:
-# two batches of 8 and 7, one per core.
+# On 2 cores, fig4a (15 runs) fits `--config batch=panel batch_max_runs=8`: two batches of
+# 8 and 7, one per core. That halved the core time per run under the native numerics; under
+# the pinned ones (the default) a grid batch gains only about 1.1-1.2x (docs/results.md).
 batch_max_runs: 0
 
 # Dashed ceiling line = success share of the scripted solver (a2 ceiling).
