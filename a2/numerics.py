@@ -148,7 +148,8 @@ def run_is_pinned(info: dict[str, Any]) -> bool:
     """Whether the run of run.json ``info`` was trained under the pinned numerics, which is what
     lets ``a2 verify`` re-derive it on any CPU with AVX2 and FMA: a native-mode run, or one from
     before the numerics were recorded, reproduces only on a machine like the one that made it."""
-    return isinstance(info.get("numerics"), dict) and recorded(info).get("settings", {}).get(MODE_VAR) == "pinned"
+    record = info.get("numerics")
+    return isinstance(record, dict) and record.get("settings", {}).get(MODE_VAR) == "pinned"
 
 
 def describe() -> dict[str, Any]:
