@@ -67,15 +67,19 @@ def test_each_drawn_task_and_agent_holds_runs_of_one_kind_only():
     assert kinds and {str(k.relative_to(ROOT)): v for k, v in kinds.items() if len(v) > 1} == {}
 
 
-SUPERSEDED_UNPINNED = sorted((ROOT / "results/superseded/paper-unpinned/runs").glob("*/*/seed*/run.json"))
+SUPERSEDED_UNPINNED = sorted((ROOT / "results/superseded").glob("*-unpinned/runs/*/*/seed*/run.json"))
+"""Old runs of a retrained panel, ``results/superseded/<scale>-unpinned/runs/...``."""
 
 
-def test_the_superseded_grid_runs_are_the_unpinned_ones_their_panels_replaced():
-    """results/superseded/paper-unpinned/ holds a retrained panel's old runs: every one from
-    before the pinning, and each task x agent there is drawn now from pinned runs only."""
-    assert SUPERSEDED_UNPINNED and not any(_pinned(f) for f in SUPERSEDED_UNPINNED)
+def test_the_superseded_runs_are_the_unpinned_ones_their_panels_replaced():
+    """results/superseded/<scale>-unpinned/ holds a retrained panel's old runs: every one from
+    before the pinning, and each task x agent there is drawn now from pinned runs only, from
+    results/<scale>/runs/."""
+    assert any("paper-unpinned" in str(f) for f in SUPERSEDED_UNPINNED)
+    assert not any(_pinned(f) for f in SUPERSEDED_UNPINNED)
     for old in SUPERSEDED_UNPINNED:
-        new = ROOT / "results/paper/runs" / old.relative_to(old.parents[3])
+        scale = old.parents[4].name.removesuffix("-unpinned")
+        new = ROOT / "results" / scale / "runs" / old.relative_to(old.parents[3])
         assert new.is_file() and _pinned(new), f"{old.parent} was superseded, but {new} is not a pinned run"
 
 
