@@ -40,8 +40,17 @@ METRIC = {"auc": "AUC", "final": "final success"}
 COLUMNS = ["statistic", "metric", "scores", "compared", "scope", "panels", "runs", "estimate", "low", "high"]
 RAW, NORMALISED = "raw", "/ solver"
 """The ``scores`` column: success as measured, or divided by the task's scripted-solver success."""
-CAVEAT = ("descriptive: 5 runs per variant and panel, and percentile intervals over so few undercover; "
-          "the verdicts are the claims report's")
+
+
+def caveat(table: pd.DataFrame) -> str:
+    """The view's warning, with the run counts of its single-panel IQM rows (an early-scale panel
+    may hold fewer seeds than another)."""
+    counts = table.loc[(table["statistic"] == "IQM") & (table["scope"] != "all panels"), "runs"] if len(table) else []
+    if not len(counts):
+        return "descriptive; the verdicts are the claims report's"
+    lo, hi = int(min(counts)), int(max(counts))
+    return (f"descriptive: {lo if lo == hi else f'{lo}-{hi}'} runs per variant and panel, and percentile "
+            "intervals over so few undercover; the verdicts are the claims report's")
 
 
 def runs_of(per_seed: pd.DataFrame, panel: Panel, ref: str, metric: str, scale: float = 1.0) -> np.ndarray:
@@ -176,7 +185,7 @@ def draw(table: pd.DataFrame, scale: str, out: Sequence[str | Path], prof: pd.Da
             ax.axvline(0.5, color="#bbbbbb", lw=1, ls="--")
         if drawn:
             _profile_plot(axes[3], prof, panels)
-    fig.suptitle(f"Aggregate view ({scale} scale): stratified-bootstrap 95 % intervals over seeds; {CAVEAT}",
+    fig.suptitle(f"Aggregate view ({scale} scale): stratified-bootstrap 95 % intervals over seeds; {caveat(table)}",
                  fontsize=9)
     for path in out:
         save(fig, path)

@@ -17,7 +17,7 @@ import pandas as pd
 
 import a2.experiments.power as pw
 from a2.experiments import claims_spec
-from a2.experiments.aggregate_view import CAVEAT, degenerate
+from a2.experiments.aggregate_view import caveat, degenerate
 from a2.experiments.claims import CONTRADICTS, SUPPORTS, UNCLEAR, ClaimResult, Result, Rules, evaluate
 from a2.experiments.learners import exact_interval, judged_epochs, learner_frame, learner_table
 from a2.experiments.spec import load
@@ -208,7 +208,7 @@ class Report:
                       "probability of improvement compares runs within a task and needs no normalisation. An "
                       "interval marked degenerate has zero width: every resample gave the same value (P = 1 when "
                       "every run of one variant beats every run of the other), which says nothing of its "
-                      f"uncertainty. {CAVEAT[0].upper() + CAVEAT[1:]}. Figure: figures/{self.scale}/aggregate.png.")]
+                      f"uncertainty. {caveat(self.aggregate)[0].upper() + caveat(self.aggregate)[1:]}. Figure: figures/{self.scale}/aggregate.png.")]
         out += [("table", aggregate_frame(self.aggregate))] if len(self.aggregate) else \
             [("p", "No panel has runs of every variant yet.")]
         for c in self.claims:

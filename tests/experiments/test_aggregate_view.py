@@ -80,3 +80,21 @@ def test_profiles_show_the_share_of_normalised_runs_above_each_threshold(spec):
     assert np.allclose(vanilla[vanilla.threshold >= 0.2].share, 0.0)
     assert ad["color"].iloc[0] == panels[0].variants[[v.id for v in panels[0].variants].index("ad")].color
     assert profiles(spec, decl, df, 100, 0, {}, ids).empty
+
+
+def test_the_caveat_counts_the_runs_each_panel_holds(spec):
+    """A panel of 5 seeds beside panels of one (the early scale while its seeds come in): the
+    warning says 1-5 runs, not a fixed 5; a view of 5 everywhere says 5; an empty one, none."""
+    import pandas as pd
+
+    from a2.experiments.aggregate_view import aggregate_table, caveat
+    from a2.experiments.claims_spec import load as load_claims
+
+    _, decl = load_claims(spec)
+    first, second = spec.panels_of("fig4")[:2]
+    groups = {(first.id, v.id): [0.5 + 0.1 * i for i in range(5)] for v in first.variants}
+    full = aggregate_table(spec, decl, per_seed_frame(groups), 50, 0)
+    assert caveat(full).startswith("descriptive: 5 runs per variant and panel")
+    groups.update({(second.id, v.id): [0.4] for v in second.variants})
+    assert caveat(aggregate_table(spec, decl, per_seed_frame(groups), 50, 0)).startswith("descriptive: 1-5 runs ")
+    assert caveat(pd.DataFrame(columns=COLUMNS)) == "descriptive; the verdicts are the claims report's"
