@@ -197,6 +197,7 @@ class Report:
             out += [("h2", "Findings of this reproduction (not claims of the paper)"),
                     ("table", summary_frame(ours, self.n_seeds))]
         out += self.learner_blocks()
+        warning = caveat(self.aggregate)
         out += [("h2", "Aggregate view"),
                 ("p", "rliable's interquartile mean (IQM) and probability of improvement (the chance that a run of "
                       "the first variant beats a run of the second, ties counted half), per Fig. 4 panel with runs of "
@@ -208,7 +209,7 @@ class Report:
                       "probability of improvement compares runs within a task and needs no normalisation. An "
                       "interval marked degenerate has zero width: every resample gave the same value (P = 1 when "
                       "every run of one variant beats every run of the other), which says nothing of its "
-                      f"uncertainty. {caveat(self.aggregate)[0].upper() + caveat(self.aggregate)[1:]}. Figure: figures/{self.scale}/aggregate.png.")]
+                      f"uncertainty. {warning[0].upper() + warning[1:]}. Figure: figures/{self.scale}/aggregate.png.")]
         out += [("table", aggregate_frame(self.aggregate))] if len(self.aggregate) else \
             [("p", "No panel has runs of every variant yet.")]
         for c in self.claims:
