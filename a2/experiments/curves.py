@@ -2,7 +2,7 @@
 
 x = epoch, y = test success rate on the final goal without demonstrations, by the task's
 success rule; the line is the mean over seeds, the band min-max across seeds (or a 95 %
-bootstrap CI of the mean), both smoothed with a centred running mean (a trailing one would
+bootstrap CI of the mean; a curve of a few epochs draws each seed instead), both smoothed with a centred running mean (a trailing one would
 move every rise half a window later: Fig. 4a's AD crossed 0.8 three epochs late), the raw
 per-epoch mean drawn faintly beneath (curves shorter than two windows are drawn unsmoothed);
 the scripted solver's success share is a dashed line. Kept apart from matplotlib so that the summaries, the solver label's place and the notes
@@ -122,21 +122,34 @@ def success_label(rule: str, test: str = "test") -> str:
     return f"{test} success" if rule == "last_step" else f"{test} success (release's rule)"
 
 
+SHORT_CURVE = 5
+"""A curve of at most this many epochs (the early scale's 3) is drawn with markers, since 2-3
+points joined by straight lines are otherwise read as a measured curve between them, and with
+every seed as a thin line instead of a band: early robot seeds either learn (0.8-1.0) or stay at
+0, so a min-max band spans the whole axis, covers the other variants and hides that split, and
+the mean runs where no seed is; the seeds themselves show it."""
+
+
+def draws_seeds(data: pd.DataFrame) -> bool:
+    """Whether curves over these epochs are short enough (``SHORT_CURVE``) to draw every seed."""
+    return 0 < int(data["epoch"].nunique()) <= SHORT_CURVE
+
+
 def band_note(st: Style, subgoals: bool = False, seeds: int | None = None, banded: str = "",
               thin_seeds: bool = False) -> str:
     """How the lines were made. Subgoal panels draw no band (too many lines), and neither does
     a curve of one seed (its min-max is the line itself), so they say none; ``banded``: the
-    variants that have a band where not all do; ``thin_seeds``: panels of one subgoal, which
-    draw each seed."""
+    variants that have a band where not all do; ``thin_seeds``: panels that draw each seed
+    instead of a band (one subgoal's panels, and curves of at most ``SHORT_CURVE`` epochs)."""
     smooth = f"{st.window}-epoch centred running mean" if st.window > 1 else "no smoothing"
-    if subgoals and thin_seeds:
-        what = "one seed" if seeds == 1 else "mean over seeds; thin: each seed, unsmoothed"
-        return f"line: {what}, no band; {smooth}"
-    if subgoals:
-        return f"line: {'one seed' if seeds == 1 else 'mean over seeds'}, no band; {smooth}"
-    smooth += " (faint: per-epoch mean)" if st.window > 1 else ""
+    if not subgoals and st.window > 1:
+        smooth += " (faint: per-epoch mean)"
     if seeds == 1:
         return f"line: one seed, no band; {smooth}"
+    if thin_seeds:
+        return f"line: mean over seeds; thin: each seed, unsmoothed; no band; {smooth}"
+    if subgoals:
+        return f"line: mean over seeds, no band; {smooth}"
     what = "min-max across seeds" if st.band == "minmax" else "95% bootstrap CI of the mean"
     return f"line: mean over seeds; band{' (' + banded + ' only)' if banded else ''}: {what}; {smooth}"
 

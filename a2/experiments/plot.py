@@ -1,9 +1,10 @@
 """Learning-curve plots: one panel (rule plot_panel) or a whole figure (rule plot_figure).
 
 Each variant is a mean line with its band (``curves``): the raw per-epoch mean faintly
-beneath a centred running mean, a line style of its own and markers where a curve has at most
-``MARKERS_UP_TO`` epochs, so that variants that coincide (several at 0) stay apart; a
-figure's optional ``bands`` list (figures.yaml) limits the bands to the variants it compares.
+beneath a centred running mean, a line style of its own, so that variants that coincide
+(several at 0) stay apart; a figure's optional ``bands`` list (figures.yaml) limits the bands
+to the variants it compares. A curve of at most ``curves.SHORT_CURVE`` epochs has markers and,
+instead of a band, every seed drawn thin under its mean.
 A ``subgoals`` panel draws instead,
 per variant (colour) and subgoal (line style), the mean demonstration-guided success of that
 subgoal; one that names a ``subgoal`` draws that subgoal alone, each seed a thin line under the
@@ -28,9 +29,9 @@ import matplotlib.ticker  # noqa: E402
 import pandas as pd  # noqa: E402
 import seaborn as sns  # noqa: E402
 
-from a2.experiments.curves import (RULE_WORDS, SOLVER_NOTE, Style, band_note,  # noqa: E402
-                                   ceiling_label_spot, curve, fitted, line_width, provenance,
-                                   read_ceiling, success_label)
+from a2.experiments.curves import (RULE_WORDS, SHORT_CURVE, SOLVER_NOTE, Style,  # noqa: E402
+                                   band_note, ceiling_label_spot, curve, draws_seeds, fitted,
+                                   line_width, provenance, read_ceiling, success_label)
 from a2.experiments.spec import FigureSpec, Panel, load  # noqa: E402
 from a2.experiments.tidy import task_success_rule  # noqa: E402
 
@@ -40,9 +41,6 @@ VARIANT_STYLES = ("-", (0, (6, 2)), (0, (1.5, 1.5)), (0, (5, 1.5, 1.5, 1.5)), (0
 """Line style of a panel's i-th variant: with the widths of ``line_width``, curves that coincide
 stay distinguishable in colour and in pattern."""
 VARIANT_MARKERS = ("o", "s", "^", "D", "v", "P")
-MARKERS_UP_TO = 5
-"""A curve of at most this many epochs is drawn with markers: 2-3 points joined by straight
-lines are otherwise read as a measured curve between them."""
 
 
 def drawn_variants(ax: Any, panel: Panel, rows: pd.DataFrame, legend_key: str
@@ -68,10 +66,8 @@ def draw_subgoals(ax: Any, spec: FigureSpec, panel: Panel, data: pd.DataFrame, l
     n_sub = int(sub_all["subgoal"].max()) + 1 if len(sub_all) else 0
     names = spec.subgoal_names(panel.task, n_sub)
     for k, v, sub, text in drawn_variants(ax, panel, sub_all, legend_key):
-        n = sub["seed"].nunique()
         width = line_width(k, len(panel.variants))
-        ax.plot([], [], color=v.color, linewidth=width,
-                label=f"{text} ({n}/{st.n_seeds} seeds)" if n < st.n_seeds else text)
+        ax.plot([], [], color=v.color, linewidth=width, label=legend_text(text, sub, st, False))
         for i in range(n_sub):
             c = curve(sub[sub["subgoal"] == i], "minmax", st.window, st.n_boot, st.boot_seed)
             style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
@@ -84,22 +80,37 @@ def draw_subgoals(ax: Any, spec: FigureSpec, panel: Panel, data: pd.DataFrame, l
     ax.set_ylabel("demo-guided success")
 
 
+def legend_text(text: str, sub: pd.DataFrame, st: Style, seeds_drawn: bool) -> str:
+    """A variant's legend entry: how many of the configured seeds it has, and, where its seeds
+    are drawn, how many never leave 0 (their thin lines lie under a curve at 0 or on the frame)."""
+    n = int(sub["seed"].nunique())
+    notes = [f"{n}/{st.n_seeds} seeds"] if n < st.n_seeds else []
+    at_zero = int((sub.groupby("seed")["success"].max() == 0).sum())
+    if seeds_drawn and n > 1 and at_zero:
+        notes.append(f"{at_zero} at 0 throughout")
+    return f"{text} ({', '.join(notes)})" if notes else text
+
+
+def draw_seeds(ax: Any, sub: pd.DataFrame, color: str, k: int) -> None:
+    """Every seed of one variant's rows as a thin, unsmoothed line in the variant's colour and
+    line style, so a seed that never learns shows as a flat line at 0 beside those that do."""
+    for _, seed in sub.groupby("seed"):
+        seed = seed.sort_values("epoch")
+        ax.plot(seed["epoch"], seed["success"], color=color, linewidth=0.6, alpha=0.35,
+                linestyle=VARIANT_STYLES[k % len(VARIANT_STYLES)])
+
+
 def draw_one_subgoal(ax: Any, panel: Panel, data: pd.DataFrame, legend_key: str, st: Style) -> None:
     """One subgoal's demonstration-guided success: per variant, every seed thin, the mean over
     them thick (markers where a curve is short), the legend counting the seeds."""
     sub_all = data[(data["panel"] == panel.id) & (data["subgoal"] == panel.subgoal)]
     for k, v, sub, text in drawn_variants(ax, panel, sub_all, legend_key):
-        for _, seed in sub.groupby("seed"):
-            seed = seed.sort_values("epoch")
-            ax.plot(seed["epoch"], seed["success"], color=v.color, linewidth=0.6, alpha=0.35,
-                    linestyle=VARIANT_STYLES[k % len(VARIANT_STYLES)])
+        draw_seeds(ax, sub, v.color, k)
         c = curve(sub, "minmax", st.window, st.n_boot, st.boot_seed)
-        n = int(c["n"].iloc[0])
         width = line_width(k, len(panel.variants))
-        marker = VARIANT_MARKERS[k % len(VARIANT_MARKERS)] if len(c) <= MARKERS_UP_TO else None
+        marker = VARIANT_MARKERS[k % len(VARIANT_MARKERS)] if len(c) <= SHORT_CURVE else None
         ax.plot(c["epoch"], c["mean"], color=v.color, linewidth=width, marker=marker, markersize=3 + width,
-                linestyle=VARIANT_STYLES[k % len(VARIANT_STYLES)],
-                label=f"{text} ({n}/{st.n_seeds} seeds)" if n < st.n_seeds else text)
+                linestyle=VARIANT_STYLES[k % len(VARIANT_STYLES)], label=legend_text(text, sub, st, True))
     ax.set_ylabel(success_label(task_success_rule(panel.task), "guided"))
 
 
@@ -114,7 +125,8 @@ def _draw_ceiling(ax: Any, level: float, drawn: list[pd.DataFrame]) -> None:
 
 def draw_panel(ax: Any, panel: Panel, data: pd.DataFrame, legend_key: str, st: Style,
                ceiling: dict[str, float], spec: FigureSpec) -> None:
-    """One panel on ``ax``: every variant's mean and band, the solver's line, the frame."""
+    """One panel on ``ax``: every variant's mean and band (or, on a short curve, its seeds),
+    the solver's line, the frame."""
     if panel.study == "subgoals":
         if panel.subgoal is None:
             draw_subgoals(ax, spec, panel, data, legend_key, st)
@@ -124,21 +136,24 @@ def draw_panel(ax: Any, panel: Panel, data: pd.DataFrame, legend_key: str, st: S
         return
     sub_all = data[data["panel"] == panel.id]
     banded = spec.figures[panel.figure].get("bands")
+    seeds_drawn = draws_seeds(sub_all)
     drawn = []
     for i, v, sub, text in drawn_variants(ax, panel, sub_all, legend_key):
         width = line_width(i, len(panel.variants))
-        c = curve(sub, st.band, st.window, st.n_boot, st.boot_seed)
+        # drawn seeds: the min-max is where they run, so the solver's label keeps clear of them
+        c = curve(sub, "minmax" if seeds_drawn else st.band, st.window, st.n_boot, st.boot_seed)
         n = int(c["n"].iloc[0])
-        if n < st.n_seeds:
-            text = f"{text} ({n}/{st.n_seeds} seeds)"
+        text = legend_text(text, sub, st, seeds_drawn)
         if st.window > 1:
             raw = curve(sub, st.band, 1, st.n_boot, st.boot_seed)
             ax.plot(raw["epoch"], raw["mean"], color=v.color, linewidth=0.7, alpha=0.45)
-        marker = VARIANT_MARKERS[i % len(VARIANT_MARKERS)] if len(c) <= MARKERS_UP_TO else None
+        marker = VARIANT_MARKERS[i % len(VARIANT_MARKERS)] if len(c) <= SHORT_CURVE else None
+        if seeds_drawn and n > 1:
+            draw_seeds(ax, sub, v.color, i)
         sns.lineplot(x=c["epoch"], y=c["mean"], ax=ax, color=v.color, label=text, linewidth=width,
                      linestyle=VARIANT_STYLES[i % len(VARIANT_STYLES)], marker=marker,
                      markersize=3 + width, errorbar=None, legend=False)
-        if n > 1 and (banded is None or v.id in banded):
+        if n > 1 and not seeds_drawn and (banded is None or v.id in banded):
             ax.fill_between(c["epoch"], c["low"], c["high"], color=v.color, alpha=0.2, linewidth=0)
         drawn.append(c)
     if panel.task in ceiling:
@@ -154,7 +169,7 @@ def footer(spec: FigureSpec, panels: list[Panel], data: pd.DataFrame, st: Style,
     seeds = int(sub["seed"].nunique()) if len(sub) else None
     names = {v for p in curves_ for v in p.variants}
     banded = [v for v in names if v.id in (spec.figures[curves_[0].figure].get("bands") or [])] if curves_ else []
-    thin = bool(panels) and all(p.subgoal is not None for p in panels)
+    thin = bool(panels) and all(p.subgoal is not None for p in panels) or bool(curves_) and draws_seeds(sub)
     band = band_note(st, not curves_, seeds, ", ".join(sorted({v.label for v in banded})), thin)
     rules = sorted({task_success_rule(p.task) for p in panels})
     parts = [provenance(sub, st), band, "success: " + "; ".join(RULE_WORDS[r] for r in rules)]

@@ -82,7 +82,7 @@ def test_a_one_subgoal_panel_draws_every_seed_thin_under_each_variants_mean(tree
     plot.draw_panel(ax, panel, tidy, "name", curves.Style("minmax", 1, 2, 100, 0, "early"), {}, spec)
     plt.close(fig)
     labels = ax.get_legend_handles_labels()[1]
-    assert labels == ["vanilla (no runs yet)", "AD", "ADAE (no runs yet)"]
+    assert labels == ["vanilla (no runs yet)", "AD (1 at 0 throughout)", "ADAE (no runs yet)"]
     ad = [line for line in ax.get_lines() if len(line.get_xdata()) and mcolors.same_color(line.get_color(), "#d62728")]
     thin = sorted((tuple(line.get_ydata()) for line in ad if line.get_linewidth() < 1), reverse=True)
     mean = [tuple(line.get_ydata()) for line in ad if line.get_linewidth() >= 1]
@@ -198,6 +198,40 @@ def test_every_kind_of_panel_shows_every_variant_and_says_what_it_draws(spec, tm
     note = plot.footer(spec, [spec.panel("fig3d")], data, st, {})
     assert r"band (ADAE, $\tau_S$ = 0.1, ADAE, $\tau_S$ = 0.3 only): min-max across seeds" in note
     assert "final goal at the episode's last step" in note and curves.SOLVER_NOTE not in note
+
+
+def test_a_short_curve_draws_every_seed_instead_of_a_band(spec):
+    """Early Fig. 4d: seeds of AD and ADAE either learn or stay at 0. A min-max band would span
+    the axis and cover the other variant; each seed drawn thin shows the split instead, and
+    the footer says so. A long curve of the same seeds keeps its band."""
+    st = curves.Style("minmax", 5, 5, 100, 0, "early")
+    split = [[0.6, 0.9, 0.93], [0.0, 0.0, 0.0], [0.7, 0.8, 0.97]]
+    data = _tidy("fig4d", {"vanilla": [[0.0] * 3] * 3, "ad": split, "adae": split[::-1]}, "chestpush")
+    panel = spec.panel("fig4d")
+    fig, ax = plt.subplots()
+    plot.draw_panel(ax, panel, data, "name", curves.fitted(st, data), {"chestpush": 1.0}, spec)
+    plt.close(fig)
+    assert not ax.collections  # no band
+    # the seeds at 0 lie under vanilla's line: the legend counts them
+    assert ax.get_legend_handles_labels()[1][:3] == ["vanilla (3/5 seeds, 3 at 0 throughout)",
+                                                      "AD (3/5 seeds, 1 at 0 throughout)",
+                                                      "ADAE (3/5 seeds, 1 at 0 throughout)"]
+    ad = [line for line in ax.get_lines() if len(line.get_xdata()) and mcolors.same_color(line.get_color(), "#d62728")]
+    thin = sorted(tuple(line.get_ydata()) for line in ad if line.get_alpha() is not None)
+    assert thin == sorted(tuple(s) for s in split)  # each seed, the one that stays at 0 too
+    mean = [line for line in ad if line.get_alpha() is None]
+    np.testing.assert_allclose(mean[0].get_ydata(), np.mean(split, axis=0))
+    assert mean[0].get_linewidth() > 2 * max(line.get_linewidth() for line in ad if line.get_alpha() is not None)
+    note = plot.footer(spec, [panel], data, curves.fitted(st, data), {"chestpush": 1.0})
+    assert "line: mean over seeds; thin: each seed, unsmoothed; no band; no smoothing" in note
+
+    long = _tidy("fig4d", {v: [list(np.linspace(0, y, 12)) for y in (0.2, 0.9)] for v in ("vanilla", "ad", "adae")},
+                 "chestpush")
+    fig, ax = plt.subplots()
+    plot.draw_panel(ax, panel, long, "name", st, {}, spec)
+    plt.close(fig)
+    assert len(ax.collections) == 3 and all(line.get_alpha() != 0.35 for line in ax.get_lines())
+    assert "band: min-max across seeds" in plot.footer(spec, [panel], long, st, {})
 
 
 def test_a_panel_without_runs_says_so_and_numbers_no_epochs(spec):
