@@ -67,7 +67,7 @@ def draw_subgoals(ax: Any, spec: FigureSpec, panel: Panel, data: pd.DataFrame, l
     names = spec.subgoal_names(panel.task, n_sub)
     for k, v, sub, text in drawn_variants(ax, panel, sub_all, legend_key):
         width = line_width(k, len(panel.variants))
-        ax.plot([], [], color=v.color, linewidth=width, label=legend_text(text, sub, st, False))
+        ax.plot([], [], color=v.color, linewidth=width, label=legend_text(text, sub, st))
         for i in range(n_sub):
             c = curve(sub[sub["subgoal"] == i], "minmax", st.window, st.n_boot, st.boot_seed)
             style, marker = SUBGOAL_STYLES[i % len(SUBGOAL_STYLES)]
@@ -80,15 +80,26 @@ def draw_subgoals(ax: Any, spec: FigureSpec, panel: Panel, data: pd.DataFrame, l
     ax.set_ylabel("demo-guided success")
 
 
-def legend_text(text: str, sub: pd.DataFrame, st: Style, seeds_drawn: bool) -> str:
-    """A variant's legend entry: how many of the configured seeds it has, and, where its seeds
-    are drawn, how many never leave 0 (their thin lines lie under a curve at 0 or on the frame)."""
+def legend_text(text: str, sub: pd.DataFrame, st: Style) -> str:
+    """A variant's legend entry, with how many of the configured seeds it has if not all."""
     n = int(sub["seed"].nunique())
-    notes = [f"{n}/{st.n_seeds} seeds"] if n < st.n_seeds else []
-    at_zero = int((sub.groupby("seed")["success"].max() == 0).sum())
-    if seeds_drawn and n > 1 and at_zero:
-        notes.append(f"{at_zero} at 0 throughout")
-    return f"{text} ({', '.join(notes)})" if notes else text
+    return f"{text} ({n}/{st.n_seeds} seeds)" if n < st.n_seeds else text
+
+
+def note_flat_seeds(ax: Any, flat: list[str]) -> None:
+    """Where seeds are drawn, say in the panel how many of each variant never leave 0: their
+    thin lines lie under a curve at 0 or on the frame. In the panel, not the legend, since a
+    figure shows one legend per row and the counts differ from panel to panel."""
+    if flat:
+        ax.text(0.98, 0.06, "seeds at 0 throughout: " + ", ".join(flat), transform=ax.transAxes, ha="right",
+                va="bottom", fontsize=5.5, color="0.25",
+                bbox=dict(facecolor="white", edgecolor="none", alpha=0.75, pad=1.0))
+
+
+def flat_count(name: str, sub: pd.DataFrame) -> list[str]:
+    """'AD 2/5' when some (not one alone) of the variant's seeds stay at 0 in every epoch."""
+    best = sub.groupby("seed")["success"].max()
+    return [f"{name} {int((best == 0).sum())}/{len(best)}"] if len(best) > 1 and (best == 0).any() else []
 
 
 def draw_seeds(ax: Any, sub: pd.DataFrame, color: str, k: int) -> None:
@@ -104,13 +115,16 @@ def draw_one_subgoal(ax: Any, panel: Panel, data: pd.DataFrame, legend_key: str,
     """One subgoal's demonstration-guided success: per variant, every seed thin, the mean over
     them thick (markers where a curve is short), the legend counting the seeds."""
     sub_all = data[(data["panel"] == panel.id) & (data["subgoal"] == panel.subgoal)]
+    flat = []
     for k, v, sub, text in drawn_variants(ax, panel, sub_all, legend_key):
         draw_seeds(ax, sub, v.color, k)
+        flat += flat_count(text, sub)
         c = curve(sub, "minmax", st.window, st.n_boot, st.boot_seed)
         width = line_width(k, len(panel.variants))
         marker = VARIANT_MARKERS[k % len(VARIANT_MARKERS)] if len(c) <= SHORT_CURVE else None
         ax.plot(c["epoch"], c["mean"], color=v.color, linewidth=width, marker=marker, markersize=3 + width,
-                linestyle=VARIANT_STYLES[k % len(VARIANT_STYLES)], label=legend_text(text, sub, st, True))
+                linestyle=VARIANT_STYLES[k % len(VARIANT_STYLES)], label=legend_text(text, sub, st))
+    note_flat_seeds(ax, flat)
     ax.set_ylabel(success_label(task_success_rule(panel.task), "guided"))
 
 
@@ -137,25 +151,27 @@ def draw_panel(ax: Any, panel: Panel, data: pd.DataFrame, legend_key: str, st: S
     sub_all = data[data["panel"] == panel.id]
     banded = spec.figures[panel.figure].get("bands")
     seeds_drawn = draws_seeds(sub_all)
-    drawn = []
+    drawn, flat = [], []
     for i, v, sub, text in drawn_variants(ax, panel, sub_all, legend_key):
         width = line_width(i, len(panel.variants))
         # drawn seeds: the min-max is where they run, so the solver's label keeps clear of them
         c = curve(sub, "minmax" if seeds_drawn else st.band, st.window, st.n_boot, st.boot_seed)
         n = int(c["n"].iloc[0])
-        text = legend_text(text, sub, st, seeds_drawn)
+        text = legend_text(text, sub, st)
         if st.window > 1:
             raw = curve(sub, st.band, 1, st.n_boot, st.boot_seed)
             ax.plot(raw["epoch"], raw["mean"], color=v.color, linewidth=0.7, alpha=0.45)
         marker = VARIANT_MARKERS[i % len(VARIANT_MARKERS)] if len(c) <= SHORT_CURVE else None
         if seeds_drawn and n > 1:
             draw_seeds(ax, sub, v.color, i)
+            flat += flat_count(getattr(v, legend_key), sub)
         sns.lineplot(x=c["epoch"], y=c["mean"], ax=ax, color=v.color, label=text, linewidth=width,
                      linestyle=VARIANT_STYLES[i % len(VARIANT_STYLES)], marker=marker,
                      markersize=3 + width, errorbar=None, legend=False)
         if n > 1 and not seeds_drawn and (banded is None or v.id in banded):
             ax.fill_between(c["epoch"], c["low"], c["high"], color=v.color, alpha=0.2, linewidth=0)
         drawn.append(c)
+    note_flat_seeds(ax, flat)
     if panel.task in ceiling:
         _draw_ceiling(ax, ceiling[panel.task], drawn)
     ax.set_ylabel(success_label(task_success_rule(panel.task)))

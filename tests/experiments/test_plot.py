@@ -82,7 +82,8 @@ def test_a_one_subgoal_panel_draws_every_seed_thin_under_each_variants_mean(tree
     plot.draw_panel(ax, panel, tidy, "name", curves.Style("minmax", 1, 2, 100, 0, "early"), {}, spec)
     plt.close(fig)
     labels = ax.get_legend_handles_labels()[1]
-    assert labels == ["vanilla (no runs yet)", "AD (1 at 0 throughout)", "ADAE (no runs yet)"]
+    assert labels == ["vanilla (no runs yet)", "AD", "ADAE (no runs yet)"]
+    assert [t.get_text() for t in ax.texts] == ["seeds at 0 throughout: AD 1/2"]  # its line lies on the frame
     ad = [line for line in ax.get_lines() if len(line.get_xdata()) and mcolors.same_color(line.get_color(), "#d62728")]
     thin = sorted((tuple(line.get_ydata()) for line in ad if line.get_linewidth() < 1), reverse=True)
     mean = [tuple(line.get_ydata()) for line in ad if line.get_linewidth() >= 1]
@@ -212,10 +213,9 @@ def test_a_short_curve_draws_every_seed_instead_of_a_band(spec):
     plot.draw_panel(ax, panel, data, "name", curves.fitted(st, data), {"chestpush": 1.0}, spec)
     plt.close(fig)
     assert not ax.collections  # no band
-    # the seeds at 0 lie under vanilla's line: the legend counts them
-    assert ax.get_legend_handles_labels()[1][:3] == ["vanilla (3/5 seeds, 3 at 0 throughout)",
-                                                      "AD (3/5 seeds, 1 at 0 throughout)",
-                                                      "ADAE (3/5 seeds, 1 at 0 throughout)"]
+    # the seeds at 0 lie under vanilla's line: the panel counts them (the legend may be a row's)
+    assert "seeds at 0 throughout: vanilla 3/3, AD 1/3, ADAE 1/3" in [t.get_text() for t in ax.texts]
+    assert ax.get_legend_handles_labels()[1][:3] == ["vanilla (3/5 seeds)", "AD (3/5 seeds)", "ADAE (3/5 seeds)"]
     ad = [line for line in ax.get_lines() if len(line.get_xdata()) and mcolors.same_color(line.get_color(), "#d62728")]
     thin = sorted(tuple(line.get_ydata()) for line in ad if line.get_alpha() is not None)
     assert thin == sorted(tuple(s) for s in split)  # each seed, the one that stays at 0 too
