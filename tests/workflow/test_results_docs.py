@@ -1,4 +1,5 @@
-"""docs/results.md quotes the committed claims report (results/paper/claims.md) exactly."""
+"""docs/results.md quotes the committed claims reports exactly: results/paper/claims.md, and
+results/early/claims.md in its section on the robot tasks' first epochs."""
 
 import re
 
@@ -33,14 +34,27 @@ def readme_items(section: str) -> list[str]:
     return [" ".join(x) for x in items if x]
 
 
-def test_readme_numbers_equal_the_committed_claims_report():
-    """Every README bullet or paragraph that names a check (`C1.fig4a`) or a claim (`C1`)
-    quotes that row of results/paper/claims.md: each decimal number in it is one of the row's,
-    and the row's verdict is in it."""
-    rows = _rows((REPO / "results/paper/claims.md").read_text())
+EARLY_SECTION = "### Robot tasks: the first epochs at paper settings"
+"""The section of docs/results.md that quotes the early scale's report."""
+
+
+def quoting_items() -> list[tuple[str, str]]:
+    """(scale, item) of every bullet or paragraph of docs/results.md's "Results so far": the
+    robot section's quote the early report, the others the paper's."""
     section = (REPO / "docs" / "results.md").read_text().split("## Results so far", 1)[1].split("\n## ", 1)[0]
-    quoted = 0
-    for item in readme_items(section):
+    paper, early = section.split(EARLY_SECTION, 1)
+    early, rest = early.split("\n### ", 1) if "\n### " in early else (early, "")
+    return [(s, item) for s, part in (("paper", paper + rest), ("early", early)) for item in readme_items(part)]
+
+
+def test_readme_numbers_equal_the_committed_claims_report():
+    """Every docs/results.md bullet or paragraph that names a check (`C1.fig4a`) or a claim
+    (`C1`) quotes that row of its scale's claims.md: each decimal number in it is one of the
+    row's, and the row's verdict is in it."""
+    reports = {s: _rows((REPO / f"results/{s}/claims.md").read_text()) for s in ("paper", "early")}
+    quoted = {"paper": 0, "early": 0}
+    for scale, item in quoting_items():
+        rows = reports[scale]
         keys = re.findall(r"`((?:C\d+|F\d+)(?:\.[\w.]+)?)`", item)
         if not keys:
             continue
@@ -52,5 +66,5 @@ def test_readme_numbers_equal_the_committed_claims_report():
         header = rows["claim"] if len(row) == len(rows["claim"]) else rows["check"]  # summary or check row
         verdict = row[header.index("verdict")]
         assert verdict in item, (keys[0], verdict)
-        quoted += 1
-    assert quoted >= 20
+        quoted[scale] += 1
+    assert quoted["paper"] >= 20 and quoted["early"] >= 2, quoted
