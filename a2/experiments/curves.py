@@ -2,11 +2,12 @@
 
 x = epoch, y = test success rate on the final goal without demonstrations, by the task's
 success rule; the line is the mean over seeds, the band min-max across seeds (or a 95 %
-bootstrap CI of the mean; a curve of a few epochs draws each seed instead), both smoothed with a centred running mean (a trailing one would
-move every rise half a window later: Fig. 4a's AD crossed 0.8 three epochs late), the raw
-per-epoch mean drawn faintly beneath (curves shorter than two windows are drawn unsmoothed);
-the scripted solver's success share is a dashed line. Kept apart from matplotlib so that the summaries, the solver label's place and the notes
-under every figure can be tested as plain data.
+bootstrap CI of the mean; a curve of a few epochs draws each seed instead), both smoothed
+with a centred running mean (a trailing one would move every rise half a window later:
+Fig. 4a's AD crossed 0.8 three epochs late), the raw per-epoch mean drawn faintly beneath
+(curves shorter than two windows are drawn unsmoothed); the scripted solver's success share
+is a dashed line. Kept apart from matplotlib so that the summaries, the solver label's place
+and the notes under every figure can be tested as plain data.
 """
 
 from __future__ import annotations
