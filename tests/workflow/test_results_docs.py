@@ -1,5 +1,6 @@
-"""docs/results.md quotes the committed claims reports exactly: results/paper/claims.md, and
-results/early/claims.md in its section on the robot tasks' first epochs."""
+"""docs/results.md quotes the committed results exactly: the claims reports
+(results/paper/claims.md, and results/early/claims.md in its section on the robot tasks' first
+epochs) and, in its per-seed robot tables, the committed runs."""
 
 import re
 
@@ -68,3 +69,48 @@ def test_readme_numbers_equal_the_committed_claims_report():
         assert verdict in item, (keys[0], verdict)
         quoted[scale] += 1
     assert quoted["paper"] >= 20 and quoted["early"] >= 2, quoted
+
+
+ROBOT_TABLE = "| seed | variant | test success by epoch | guided: door open | guided: block in chest | s for 3 epochs |"
+"""Header of docs/results.md's per-seed tables of an early ChestPush panel."""
+
+VARIANT_ETA_TAU = {"vanilla": (0.0, None), "AD": (0.75, None), "ADAE": (0.75, 0.3)}
+
+
+def robot_tables() -> list[tuple[str, list[list[str]]]]:
+    """(runs folder, rows) of every per-seed robot table: the folder is the last
+    `results/.../runs/<task>-<agent>/` path named in the text above the table, under its heading."""
+    text = (REPO / "docs" / "results.md").read_text()
+    out = []
+    for before, after in zip(text.split(ROBOT_TABLE)[:-1], text.split(ROBOT_TABLE)[1:]):
+        folders = re.findall(r"`(results/[\w/.-]*runs/[\w-]+)/`", before.rsplit("\n#### ", 1)[-1])
+        rows = []
+        for line in after.splitlines()[2:]:
+            if not line.startswith("| "):
+                break
+            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+        out.append((folders[-1], rows))
+    return out
+
+
+def test_per_seed_robot_tables_equal_the_committed_runs():
+    """Each row of a per-seed robot table (release test success, guided door and chest rates by
+    epoch, wall seconds) is what that run's committed progress.csv and run.json hold."""
+    import csv
+    import json
+
+    from a2.runs.layout import seed_dirname, variant_dirname
+
+    tables = robot_tables()
+    assert len(tables) >= 2, "the Fig. 4d table and the Fig. 4g one"
+    for folder, rows in tables:
+        assert rows, folder
+        for seed, variant, success, door, chest, wall in rows:
+            run = REPO / folder / variant_dirname(*VARIANT_ETA_TAU[variant]) / seed_dirname(int(seed))
+            progress = list(csv.DictReader((run / "progress.csv").open()))
+            by_epoch = lambda col: " / ".join(f"{float(r[col]):.2f}" for r in progress)  # noqa: E731
+            assert success == by_epoch("release_test_success"), run
+            assert door == by_epoch("release_demo_success_0"), run
+            assert chest == by_epoch("release_demo_success_2"), run
+            seconds = json.loads((run / "run.json").read_text())["finished"]["wall_s"]
+            assert wall == f"{seconds:,.0f}", run
