@@ -2,9 +2,14 @@
 (results/paper/claims.md, and results/early/claims.md in its section on the robot tasks' first
 epochs) and, in its per-seed robot tables, the committed runs."""
 
+import csv
+import json
 import re
 
 from workflow_helpers import REPO
+
+from a2.experiments import spec
+from a2.runs.layout import seed_dirname
 
 
 def _rows(md: str) -> dict[str, list[str]]:
@@ -12,9 +17,14 @@ def _rows(md: str) -> dict[str, list[str]]:
     out = {}
     for line in md.splitlines():
         if line.startswith("| ") and not line.startswith("|:"):
-            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            cells = _cells(line)
             out.setdefault(cells[0], cells)
     return out
+
+
+def _cells(line: str) -> list[str]:
+    """The stripped cells of one markdown table row."""
+    return [c.strip() for c in line.strip().strip("|").split("|")]
 
 
 NUMBER = re.compile(r"(?<![\w.])[+-]?\d+\.\d+")
@@ -74,9 +84,6 @@ def test_readme_numbers_equal_the_committed_claims_report():
 ROBOT_TABLE = "| seed | variant | test success by epoch | guided: door open | guided: block in chest | s for 3 epochs |"
 """Header of docs/results.md's per-seed tables of an early ChestPush panel."""
 
-VARIANT_ETA_TAU = {"vanilla": (0.0, None), "AD": (0.75, None), "ADAE": (0.75, 0.3)}
-
-
 def robot_tables() -> list[tuple[str, list[list[str]]]]:
     """(runs folder, rows) of every per-seed robot table: the folder is the last
     `results/.../runs/<task>-<agent>/` path named in the text above the table, under its heading."""
@@ -88,7 +95,7 @@ def robot_tables() -> list[tuple[str, list[list[str]]]]:
         for line in after.splitlines()[2:]:
             if not line.startswith("| "):
                 break
-            rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+            rows.append(_cells(line))
         out.append((folders[-1], rows))
     return out
 
@@ -96,17 +103,14 @@ def robot_tables() -> list[tuple[str, list[list[str]]]]:
 def test_per_seed_robot_tables_equal_the_committed_runs():
     """Each row of a per-seed robot table (release test success, guided door and chest rates by
     epoch, wall seconds) is what that run's committed progress.csv and run.json hold."""
-    import csv
-    import json
-
-    from a2.runs.layout import seed_dirname, variant_dirname
-
+    # a table's variant column holds the legend names of Fig. 4d (= 4g): vanilla, AD, ADAE
+    folder_of = {v.name: v.key for v in spec.load(REPO / "config" / "figures.yaml").panel("fig4d").variants}
     tables = robot_tables()
     assert len(tables) >= 2, "the Fig. 4d table and the Fig. 4g one"
     for folder, rows in tables:
         assert rows, folder
         for seed, variant, success, door, chest, wall in rows:
-            run = REPO / folder / variant_dirname(*VARIANT_ETA_TAU[variant]) / seed_dirname(int(seed))
+            run = REPO / folder / folder_of[variant] / seed_dirname(int(seed))
             progress = list(csv.DictReader((run / "progress.csv").open()))
             by_epoch = lambda col: " / ".join(f"{float(r[col]):.2f}" for r in progress)  # noqa: E731
             assert success == by_epoch("release_test_success"), run
